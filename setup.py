@@ -1,0 +1,30 @@
+"""ament_python packaging of trackvib_ros (as `ros2 pkg create` lays it out)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "trackvib_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=[PACKAGE, PACKAGE + ".*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="trackvib developers",
+    maintainer_email="trackvib@example.org",
+    description="Railway track vibration monitoring and track digital twin on ROS 2 Jazzy.",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    entry_points={
+        "console_scripts": [
+            "trackvib = trackvib_ros.cli.main:main",
+        ],
+    },
+)

@@ -1,0 +1,48 @@
+"""Entry point of the ``trackvib`` command.
+
+Each verb lives in its own module exposing ``add_parser(subparsers)``, which registers
+the verb and sets ``func`` (taking the parsed arguments, returning an exit code).
+Exit codes: 0 ok, 1 the analysis ran but found a problem, 2 bad input or usage.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .. import __version__
+
+# verb modules, imported lazily so that `trackvib spectrum` never loads rclpy
+VERBS = {
+    "msgs": "trackvib_ros.cli.msgs",
+}
+
+
+def build_parser(verbs=VERBS) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="trackvib",
+        description="Railway track vibration monitoring and track digital twin (ROS 2 Jazzy).")
+    parser.add_argument("--version", action="version", version=f"trackvib {__version__}")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB")
+    for module in verbs.values():
+        importlib.import_module(module).add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, OSError) as exc:  # typed core errors are ValueErrors
+        print(f"trackvib {args.verb}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

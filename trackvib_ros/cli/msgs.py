@@ -1,0 +1,23 @@
+"""``trackvib msgs``: list the trackvib_msgs types or print one definition (from msg_defs)."""
+from __future__ import annotations
+
+from ..io.typestore import message_definitions, msg_package_dir
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("msgs", help="list trackvib_msgs types or show a definition")
+    p.add_argument("name", nargs="?", help="type to show, e.g. AccelerationBlock")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    defs = message_definitions()
+    if not args.name:
+        print(f"# from {msg_package_dir()}")
+        print("\n".join(defs))
+        return 0
+    for full, text in defs.items():
+        if args.name in (full, full.rsplit("/", 1)[-1]):
+            print(text, end="")
+            return 0
+    raise ValueError(f"no message type {args.name!r}; known: {', '.join(defs)}")

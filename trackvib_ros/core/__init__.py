@@ -1,0 +1,1 @@
+"""Pure numerical core: signal processing, track model, analytics. No ROS imports."""

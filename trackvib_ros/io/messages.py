@@ -1,0 +1,106 @@
+"""trackvib_msgs/AccelerationBlock <-> core.blocks.Block, for any message object.
+
+Works on rclpy messages and on rosbags' deserialised dataclasses alike, since both
+carry the fields of the ``.msg`` file; sample arrays are converted with one buffer copy
+(``np.frombuffer``), never element by element.
+"""
+from __future__ import annotations
+
+import array
+
+import numpy as np
+
+from ..core.blocks import Axis, Block, Channel, Location
+from ..core.errors import InputError
+from .typestore import typestore
+
+BLOCK_TYPE = "trackvib_msgs/msg/AccelerationBlock"
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer ns."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_sec_nanosec(ns: int) -> tuple[int, int]:
+    """Integer ns -> (sec, nanosec) with 0 <= nanosec < 1e9."""
+    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    return sec, nanosec
+
+
+def float32_view(values) -> np.ndarray:
+    """A float32 numpy view of a message's ``float32[]`` field (array.array or ndarray)."""
+    if isinstance(values, np.ndarray):
+        return values.astype(np.float32, copy=False)
+    if isinstance(values, array.array) and values.typecode == "f":
+        return np.frombuffer(values, dtype=np.float32)
+    return np.asarray(values, dtype=np.float32)
+
+
+def _enum(kind, value: int, field: str):
+    try:
+        return kind(int(value))
+    except ValueError:
+        raise InputError(f"{field}: unknown value {value}") from None
+
+
+def channel_from_msg(info) -> Channel:
+    return Channel(
+        id=str(info.id),
+        location=_enum(Location, info.location, f"channel {info.id!r} location"),
+        axis=_enum(Axis, info.axis, f"channel {info.id!r} axis"),
+        position_m=float(info.position_m),
+        offset_from_support_m=float(info.offset_from_support_m),
+        full_scale_m_s2=float(info.full_scale_m_s2),
+    )
+
+
+def block_from_msg(msg) -> Block:
+    """Decode an AccelerationBlock message; a malformed one raises InputError."""
+    channels = tuple(channel_from_msg(c) for c in msg.channels)
+    n = int(msg.samples_per_channel)
+    flat = float32_view(msg.samples_m_s2)
+    if flat.size != n * len(channels):
+        raise InputError(
+            f"block {msg.station_id!r}#{msg.sequence}: {flat.size} samples for "
+            f"{len(channels)} channels x {n}")
+    return Block(
+        station_id=str(msg.station_id),
+        sequence=int(msg.sequence),
+        stamp_ns=stamp_to_ns(msg.header.stamp),
+        sample_rate_hz=float(msg.sample_rate_hz),
+        channels=channels,
+        samples=flat.reshape(len(channels), n),
+    )
+
+
+def block_fields(block: Block) -> dict:
+    """Scalar fields of the message for ``block`` (shared by the rclpy and rosbags builders)."""
+    return dict(
+        station_id=block.station_id,
+        sequence=int(block.sequence),
+        sample_rate_hz=float(block.sample_rate_hz),
+        samples_per_channel=block.samples_per_channel,
+    )
+
+
+def channel_fields(ch: Channel) -> dict:
+    return dict(id=ch.id, location=int(ch.location), axis=int(ch.axis),
+                position_m=float(ch.position_m),
+                offset_from_support_m=float(ch.offset_from_support_m),
+                full_scale_m_s2=float(ch.full_scale_m_s2))
+
+
+def block_to_rosbags(block: Block, frame_id: str = ""):
+    """A rosbags AccelerationBlock (for writing bags with rosbags' serialiser)."""
+    types = typestore().types
+    sec, nanosec = ns_to_sec_nanosec(block.stamp_ns)
+    header = types["std_msgs/msg/Header"](
+        stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=frame_id)
+    info = types["trackvib_msgs/msg/ChannelInfo"]
+    return types[BLOCK_TYPE](
+        header=header,
+        channels=[info(**channel_fields(c)) for c in block.channels],
+        samples_m_s2=np.ascontiguousarray(block.samples, dtype=np.float32).reshape(-1),
+        **block_fields(block),
+    )

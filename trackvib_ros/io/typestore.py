@@ -1,0 +1,71 @@
+"""A rosbags typestore that knows trackvib_msgs, read straight from the ``.msg`` files.
+
+The ``.msg`` files in ``msg_defs/msg`` are the one source of truth for the ROS build
+(rosidl) and for the offline tools (rosbags), so nothing here needs a ROS install.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
+
+ENV_MSG_DIR = "TRACKVIB_MSG_DEFS"
+
+
+def msg_package_dir() -> Path:
+    """Folder holding trackvib_msgs' ``package.xml`` and ``msg/``.
+
+    Searched in order: ``$TRACKVIB_MSG_DEFS``; the source tree (``msg_defs/`` beside this
+    package, for editable installs); the install space (``<prefix>/share/trackvib_msgs``,
+    where rosidl installs the ``.msg`` files).
+    """
+    candidates = []
+    if os.environ.get(ENV_MSG_DIR):
+        candidates.append(Path(os.environ[ENV_MSG_DIR]))
+    candidates.append(Path(__file__).resolve().parents[2] / "msg_defs")
+    for prefix in [sys.prefix, *os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)]:
+        if prefix:
+            candidates.append(Path(prefix) / "share" / "trackvib_msgs")
+    for cand in candidates:
+        if (cand / "package.xml").is_file() and (cand / "msg").is_dir():
+            return cand
+    raise FileNotFoundError(
+        "trackvib_msgs definitions not found; looked in " + ", ".join(map(str, candidates))
+        + f" (set {ENV_MSG_DIR} to the msg_defs folder)")
+
+
+def package_name(pkg_dir: Path) -> str:
+    """The ``<name>`` of a ROS package.xml."""
+    name = ET.parse(pkg_dir / "package.xml").getroot().findtext("name")
+    if not name:
+        raise ValueError(f"{pkg_dir / 'package.xml'} has no <name>")
+    return name.strip()
+
+
+def message_definitions(pkg_dir: Path | None = None) -> dict[str, str]:
+    """``{"trackvib_msgs/msg/Name": definition text}`` for every ``.msg`` file."""
+    pkg_dir = pkg_dir or msg_package_dir()
+    pkg = package_name(pkg_dir)
+    return {f"{pkg}/msg/{f.stem}": f.read_text(encoding="utf-8")
+            for f in sorted((pkg_dir / "msg").glob("*.msg"))}
+
+
+@functools.lru_cache(maxsize=4)
+def typestore(store: Stores = Stores.ROS2_JAZZY) -> Typestore:
+    """rosbags typestore for ``store`` (Jazzy by default) plus trackvib_msgs."""
+    ts = get_typestore(store)
+    types = {}
+    for name, text in message_definitions().items():
+        types.update(get_types_from_msg(text, name))
+    ts.register(types)
+    return ts
+
+
+def trackvib_type_names() -> list[str]:
+    """Full names of the trackvib_msgs types, e.g. ``trackvib_msgs/msg/Alert``."""
+    return list(message_definitions())

@@ -1,0 +1,1 @@
+"""rclpy nodes and message conversion: the only layer that imports rclpy."""
