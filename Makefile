@@ -1,0 +1,10 @@
+# Thin wrappers; the scripts are the real thing.
+.PHONY: setup test demo bench
+setup:
+	scripts/setup.sh
+test:
+	scripts/test.sh -q
+demo:
+	scripts/demo.sh
+bench:
+	scripts/setup.sh && .venv/bin/python -m bench.run
