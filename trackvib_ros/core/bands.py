@@ -1,0 +1,99 @@
+"""Fractional-octave band levels from a PSD, by integration with partial-bin weighting.
+
+Bin k of a one-sided PSD with resolution df stands for the interval [f_k - df/2, f_k + df/2]
+(clipped to [0, fs/2]); the mean square in a band [f_1, f_2] is
+    sum_k S_k * |[f_k - df/2, f_k + df/2] intersect [f_1, f_2]|     ((m/s^2)^2),
+so a band boundary inside a bin takes the matching fraction of it. Bands narrower than
+``min_bins`` bins are flagged unresolved (NaN) rather than given a biased number.
+Band frequencies: IEC 61260-1:2014 base-10 (see standards.iec61260).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError, InputError
+from .standards import iec61260
+
+
+@dataclass(frozen=True, eq=False)
+class BandSet:
+    """Contiguous fractional-octave bands: exact mid and edge frequencies, Hz."""
+
+    bands_per_octave: int
+    index: np.ndarray
+    mid_hz: np.ndarray
+    lower_hz: np.ndarray
+    upper_hz: np.ndarray
+
+    @property
+    def labels(self) -> list[str]:
+        """Nominal labels, for display only."""
+        return [iec61260.nominal_label(f) for f in self.mid_hz]
+
+    def __len__(self) -> int:
+        return len(self.mid_hz)
+
+
+def band_set(f_low_hz: float, f_high_hz: float, bands_per_octave: int = 3) -> BandSet:
+    """IEC 61260-1 bands whose mid-band frequency lies in [f_low_hz, f_high_hz]."""
+    if bands_per_octave not in (1, 3):
+        raise ConfigError(f"bands_per_octave must be 1 or 3, got {bands_per_octave}")
+    if not (0 < f_low_hz <= f_high_hz and np.isfinite(f_high_hz)):
+        raise ConfigError(f"band range must satisfy 0 < f_low <= f_high, got "
+                          f"{f_low_hz}, {f_high_hz}")
+    idx = np.array(list(iec61260.band_index_range(f_low_hz, f_high_hz, bands_per_octave)))
+    if idx.size == 0:
+        raise ConfigError(f"no band mid-frequency in [{f_low_hz}, {f_high_hz}] Hz")
+    mid = iec61260.mid_frequency_hz(idx, bands_per_octave)
+    lo, hi = iec61260.band_edges_hz(mid, bands_per_octave)
+    return BandSet(bands_per_octave, idx, mid, lo, hi)
+
+
+def overlap_weights_hz(n_freq: int, resolution_hz: float, lower_hz, upper_hz) -> np.ndarray:
+    """Width (Hz) of each PSD bin's interval inside each band [lower, upper]: (bands, n_freq)."""
+    nyquist = (n_freq - 1) * resolution_hz
+    f = np.arange(n_freq) * resolution_hz
+    lo = np.clip(f - resolution_hz / 2, 0, nyquist)
+    hi = np.clip(f + resolution_hz / 2, 0, nyquist)
+    overlap = (np.minimum(hi[None], np.atleast_1d(upper_hz)[:, None])
+               - np.maximum(lo[None], np.atleast_1d(lower_hz)[:, None]))
+    return np.clip(overlap, 0, None)
+
+
+def band_rms(psd, resolution_hz: float, f_low_hz: float, f_high_hz: float) -> np.ndarray:
+    """RMS (m/s^2) of one-sided PSDs ((m/s^2)^2/Hz, bins from 0 Hz) in [f_low_hz, f_high_hz]."""
+    psd = np.asarray(psd, dtype=float)
+    nyquist = (psd.shape[-1] - 1) * resolution_hz
+    if not 0 <= f_low_hz < f_high_hz:
+        raise InputError(f"band must satisfy 0 <= f_low < f_high, got {f_low_hz}, {f_high_hz}")
+    if f_high_hz > nyquist * (1 + 1e-12):
+        raise InputError(f"band reaches {f_high_hz} Hz, above the Nyquist frequency {nyquist} Hz")
+    w = overlap_weights_hz(psd.shape[-1], resolution_hz, f_low_hz, f_high_hz)[0]
+    return np.sqrt(psd @ w)
+
+
+class PsdBandIntegrator:
+    """Band mean squares from one-sided PSDs of ``n_freq`` bins spaced ``resolution_hz``."""
+
+    def __init__(self, bands: BandSet, resolution_hz: float, n_freq: int,
+                 min_bins: float = 2.0) -> None:
+        nyquist = (n_freq - 1) * resolution_hz
+        if bands.upper_hz[-1] > nyquist * (1 + 1e-12):
+            raise ConfigError(
+                f"band at {bands.mid_hz[-1]:.1f} Hz reaches {bands.upper_hz[-1]:.1f} Hz, "
+                f"above the Nyquist frequency {nyquist:.1f} Hz")
+        self.weights_hz = overlap_weights_hz(n_freq, resolution_hz, bands.lower_hz,
+                                             bands.upper_hz)   # (bands, n_freq), Hz
+        self.resolved = (bands.upper_hz - bands.lower_hz) >= min_bins * resolution_hz
+        self.bands = bands
+        self.n_freq = n_freq
+
+    def mean_square(self, psd: np.ndarray) -> np.ndarray:
+        """Band mean squares, (m/s^2)^2, shape (..., bands); NaN for unresolved bands."""
+        psd = np.asarray(psd, dtype=float)
+        if psd.shape[-1] != self.n_freq:
+            raise InputError(f"PSD has {psd.shape[-1]} bins, expected {self.n_freq}")
+        out = psd @ self.weights_hz.T
+        return np.where(self.resolved, out, np.nan)

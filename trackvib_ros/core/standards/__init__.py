@@ -1,0 +1,1 @@
+"""Normative tables and formulas, one module per standard."""
