@@ -1,0 +1,71 @@
+"""Streaming filter bank: levels, streaming = batch, IEC 61260-1 class grading."""
+import math
+
+import numpy as np
+import pytest
+
+from trackvib_ros.core.bands import band_set
+from trackvib_ros.core.errors import ConfigError, InputError
+from trackvib_ros.core.filterbank import FilterBank
+from trackvib_ros.core.levels import A0_M_S2, level_db
+
+
+@pytest.mark.parametrize("fs", [25600.0, 51200.0, 12800.0, 2048.0, 1024.0])
+def test_shipped_bank_passes_class_1_for_every_band_to_fs_over_2_5(fs):
+    bands = band_set(10, min(10000, fs / 2.5))
+    grade = FilterBank(fs, bands).grade(1)
+    assert grade.passed, [(b.mid_hz, b.worst_margin_db) for b in grade.bands if not b.passed]
+    assert len(grade.bands) == len(bands)
+    assert all(b.evaluated >= 9 for b in grade.bands)
+    assert FilterBank(fs, bands).grade(2).passed
+
+
+def test_mistuned_and_low_order_banks_fail():
+    bands = band_set(10, 10000)
+    mistuned = FilterBank(25600.0, bands, order=4, mistune=1.06).grade(1)
+    assert not mistuned.passed and mistuned.worst_margin_db < -1
+    assert not FilterBank(25600.0, bands, order=2).grade(1).passed
+
+
+@pytest.mark.parametrize("freq,amp", [(1000.0, 1.0), (31.62, 0.05), (10.0, 2.0), (7943.0, 0.3)])
+def test_sine_level_in_its_band_within_0_05_db(freq, amp):
+    fs = 25600.0
+    bands = band_set(10, 10000)
+    fb = FilterBank(fs, bands)
+    t = np.arange(int(fs * 8)) / fs
+    fb.feed(amp * np.sin(2 * np.pi * freq * t))
+    levels = level_db(fb.mean_square()[0])
+    k = int(np.argmin(abs(np.log(bands.mid_hz / freq))))
+    expected = 20 * math.log10(amp / math.sqrt(2) / A0_M_S2)
+    assert levels[k] == pytest.approx(expected, abs=0.05)
+    neighbours = [levels[j] for j in (k - 2, k + 2) if 0 <= j < len(levels)]
+    assert max(neighbours) < expected - 15
+
+
+def test_streaming_over_random_blocks_equals_one_block():
+    fs = 25600.0
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((3, 60000))
+    bands = band_set(20, 10000)
+    whole = FilterBank(fs, bands, n_channels=3)
+    whole.feed(x)
+    parts = FilterBank(fs, bands, n_channels=3)
+    pos = 0
+    while pos < x.shape[1]:
+        n = int(rng.integers(1, 5000))
+        parts.feed(x[:, pos:pos + n])
+        pos += n
+    np.testing.assert_allclose(parts.mean_square(), whole.mean_square(), rtol=1e-9)
+
+
+def test_bad_input():
+    fb = FilterBank(1024.0, band_set(10, 400))
+    with pytest.raises(InputError, match="NaN"):
+        fb.feed(np.array([0.0, np.nan, 1.0]))
+    with pytest.raises(InputError, match="expected"):
+        fb.feed(np.ones((2, 10)))
+    with pytest.raises(ConfigError, match="fs/2.5"):
+        FilterBank(1024.0, band_set(10, 510))
+    with pytest.raises(ConfigError, match="sample_rate_hz"):
+        FilterBank(float("nan"), band_set(10, 100))
+    assert np.all(np.isnan(fb.mean_square()))  # nothing settled yet: flagged, not zero
