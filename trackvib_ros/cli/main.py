@@ -14,6 +14,7 @@ from .. import __version__
 
 # verb modules, imported lazily so that `trackvib spectrum` never loads rclpy
 VERBS = {
+    "spectrum": "trackvib_ros.cli.spectrum",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

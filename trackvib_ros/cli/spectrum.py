@@ -1,0 +1,64 @@
+"""``trackvib spectrum FILE --fs HZ [--json]``: levels, bands and peaks of a CSV/NPY recording."""
+from __future__ import annotations
+
+import json
+import math
+
+from ..core.summary import summarize
+from ..io.arrays import load_columns
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("spectrum", help="per-channel RMS, levels, 1/3-octave bands and peaks "
+                                        "of a CSV or NPY file (one column per channel, m/s^2)")
+    p.add_argument("file")
+    p.add_argument("--fs", type=float, required=True, help="sample rate, Hz")
+    p.add_argument("--f-low", type=float, default=10.0, help="lowest band mid-frequency, Hz")
+    p.add_argument("--f-high", type=float, default=None,
+                   help="highest band mid-frequency, Hz (default min(10 kHz, fs/2.5))")
+    p.add_argument("--segment", type=int, default=None, help="Welch segment length, samples")
+    p.add_argument("--peaks", type=int, default=5, help="peaks per channel")
+    p.add_argument("--json", action="store_true", help="JSON output (keys carry units)")
+    p.set_defaults(func=run)
+
+
+def _num(v: float):
+    return None if not math.isfinite(v) else round(float(v), 4)
+
+
+def to_json(summaries) -> dict:
+    return {"channels": [{
+        "channel": s.channel,
+        "rms_m_s2": _num(s.rms_m_s2),
+        "level_db_re_1e-6_m_s2": _num(s.overall_level_db),
+        "wk_weighted_rms_m_s2": _num(s.wk_rms_m_s2),
+        "wk_weighted_level_db_re_1e-6_m_s2": _num(s.wk_level_db),
+        "third_octave_bands": [{
+            "nominal_hz": label, "mid_frequency_hz": _num(f),
+            "level_psd_db_re_1e-6_m_s2": _num(lp), "level_filter_bank_db_re_1e-6_m_s2": _num(lf)}
+            for label, f, lp, lf in zip(s.band_labels, s.band_mid_hz, s.band_levels_psd_db,
+                                        s.band_levels_filter_bank_db)],
+        "peaks": [{"frequency_hz": _num(p.frequency_hz), "width_hz": _num(p.width_hz),
+                   "level_db_re_1e-6_m_s2": _num(p.level_db), "snr_db": _num(p.snr_db)}
+                  for p in s.peaks],
+    } for s in summaries]}
+
+
+def run(args) -> int:
+    samples, names = load_columns(args.file)
+    summaries = summarize(samples, args.fs, names, args.f_low, args.f_high, args.segment,
+                          args.peaks)
+    if args.json:
+        print(json.dumps(to_json(summaries), indent=2))
+        return 0
+    for s in summaries:
+        print(f"{s.channel}: rms {s.rms_m_s2:.4g} m/s^2, level {s.overall_level_db:.1f} dB "
+              f"re 1e-6 m/s^2, Wk-weighted {s.wk_level_db:.1f} dB")
+        print("  1/3-octave [Hz: dB re 1e-6 m/s^2, PSD / filter bank]")
+        for label, lp, lf in zip(s.band_labels, s.band_levels_psd_db,
+                                 s.band_levels_filter_bank_db):
+            print(f"    {label:>7}: {lp:6.1f} / {lf:6.1f}")
+        for p in s.peaks:
+            print(f"  peak {p.frequency_hz:9.2f} Hz  {p.level_db:6.1f} dB  snr {p.snr_db:5.1f} dB"
+                  f"  width {p.width_hz:.2f} Hz")
+    return 0
