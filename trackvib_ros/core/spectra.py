@@ -108,6 +108,8 @@ class StreamingWelch:
     ``pairs`` lists (input, response) channel indices whose cross-spectra are kept.
     """
 
+    BATCH_SEGMENTS = 4
+
     def __init__(self, config: WelchConfig, n_channels: int,
                  pairs: tuple[tuple[int, int], ...] = ()) -> None:
         if n_channels < 1:
@@ -120,6 +122,7 @@ class StreamingWelch:
         self.pairs = tuple(pairs)
         n = config.segment_length
         self._window = scipy.signal.get_window(config.window, n).astype(np.float64)
+        self._window_fft = scipy.fft.rfft(self._window)
         if config.scaling == "density":
             scale = 1.0 / (config.sample_rate_hz * np.sum(self._window ** 2))
         else:
@@ -138,14 +141,17 @@ class StreamingWelch:
         self._buffer = np.empty((self.n_channels, 0))
         self._auto = np.zeros((self.n_channels, self.config.segment_length // 2 + 1))
         self._cross = np.zeros((len(self.pairs), self.config.segment_length // 2 + 1), complex)
-        self.segments = 0
+        self._pending: list[np.ndarray] = []
+        self._pending_n = 0
+        self._segments = 0
         self.samples_fed = 0
 
-    def feed(self, samples: np.ndarray) -> int:
+    def feed(self, samples: np.ndarray) -> None:
         """Add a block of shape (n_channels, n) (or (n,) for one channel), m/s^2.
 
-        Returns the number of new segments averaged. NaN/inf or a wrong shape raises
-        InputError and leaves the estimator unchanged.
+        NaN/inf or a wrong shape raises InputError and leaves the estimator unchanged.
+        Blocks are transformed in batches of about ``BATCH_SEGMENTS`` segments (one 2-D FFT
+        over channels and segments), and whenever a result is asked for.
         """
         arr = check_finite(samples)
         if arr.ndim == 1 and self.n_channels == 1:
@@ -155,37 +161,59 @@ class StreamingWelch:
         if arr.shape[1] == 0:
             raise InputError("empty block")
         self.samples_fed += arr.shape[1]
-        buf = np.concatenate([self._buffer, arr], axis=1)
+        self._pending.append(arr)
+        self._pending_n += arr.shape[1]
+        if self._pending_n >= self.BATCH_SEGMENTS * self.config.hop:
+            self._flush()
+
+    def _flush(self) -> None:
+        if not self._pending:
+            return
+        buf = np.concatenate([self._buffer, *self._pending], axis=1)
+        self._pending, self._pending_n = [], 0
         n, hop = self.config.segment_length, self.config.hop
         count = 0 if buf.shape[1] < n else 1 + (buf.shape[1] - n) // hop
         if count:
             windows = np.lib.stride_tricks.sliding_window_view(buf, n, axis=1)
-            self._accumulate(windows[:, :count * hop:hop])      # (ch, seg, n)
+            # a few segments at a time: the temporaries stay in cache (measured faster)
+            for first in range(0, count, self.BATCH_SEGMENTS):
+                last = min(count, first + self.BATCH_SEGMENTS)
+                self._accumulate(windows[:, first * hop:last * hop:hop])   # (ch, seg, n)
             buf = buf[:, count * hop:]
         self._buffer = np.ascontiguousarray(buf)
-        return count
+
+    @property
+    def segments(self) -> int:
+        """Segments averaged so far."""
+        self._flush()
+        return self._segments
 
     def _accumulate(self, segs: np.ndarray) -> None:
-        if self.config.detrend != "none":
-            segs = scipy.signal.detrend(segs, axis=-1, type=self.config.detrend)
-        spec = scipy.fft.rfft(segs * self._window, axis=-1)   # (ch, seg, f)
-        auto = (spec.real ** 2 + spec.imag ** 2) * self._scale
+        # Constant detrend folded into the transform: FFT((x - m) w) = FFT(x w) - m FFT(w),
+        # one pass less over the segments than detrending first.
+        if self.config.detrend == "linear":
+            segs = scipy.signal.detrend(segs, axis=-1, type="linear")
+        spec = scipy.fft.rfft(segs * self._window, axis=-1, overwrite_x=True)  # (ch, seg, f)
+        if self.config.detrend == "constant":
+            spec -= segs.mean(axis=-1, keepdims=True) * self._window_fft
+        auto = spec.real ** 2
+        auto += spec.imag ** 2
+        auto *= self._scale
         cross = np.conj(spec[self._pair_in]) * spec[self._pair_out] * self._scale
         k = segs.shape[1]
         if self.config.averaging == "linear":
-            total = self.segments + k
-            self._auto = (self._auto * self.segments + auto.sum(axis=1)) / total
+            total = self._segments + k
+            self._auto = (self._auto * self._segments + auto.sum(axis=1)) / total
             if len(self.pairs):
-                self._cross = (self._cross * self.segments + cross.sum(axis=1)) / total
+                self._cross = (self._cross * self._segments + cross.sum(axis=1)) / total
         else:
             a = self.config.alpha
             for s in range(k):
-                first = self.segments == 0 and s == 0
-                w = 1.0 if first else a
+                w = 1.0 if (self._segments == 0 and s == 0) else a
                 self._auto = (1 - w) * self._auto + w * auto[:, s]
                 if len(self.pairs):
                     self._cross = (1 - w) * self._cross + w * cross[:, s]
-        self.segments += k
+        self._segments += k
 
     @property
     def effective_averages(self) -> float:
@@ -196,7 +224,7 @@ class StreamingWelch:
         return min(float(self.segments), (2 - a) / a)
 
     def _require(self) -> None:
-        if self.segments == 0:
+        if self.segments == 0:  # flushes pending blocks
             raise InputError(
                 f"no complete segment yet ({self._buffer.shape[1]} of "
                 f"{self.config.segment_length} samples)")

@@ -1,0 +1,1 @@
+"""trackvib benchmarks: every figure measured against a baseline in the same run."""

@@ -1,0 +1,106 @@
+"""Streaming PSD + 1/3-octave (both methods) at 25.6 kHz, 1 and 32 channels.
+
+Baselines in the same run: scipy.signal.welch (same segments) for the PSD path;
+PyOctaveBand 2.0 and python-acoustics 0.2.6 (in its own venv, scipy 1.16) filter banks
+for the time-domain path, each on the same 31 bands 10 Hz-10 kHz.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+
+from .harness import Row, measure
+
+FS = 25600.0
+ROOT = Path(__file__).resolve().parents[1]
+ACOUSTICS_VENV = ROOT / "build" / "bench-acoustics-venv"
+
+
+def _signal(n_ch: int, seconds: float) -> np.ndarray:
+    return np.random.default_rng(1).standard_normal((n_ch, int(FS * seconds)))
+
+
+def run(quick: bool) -> list[Row]:
+    from trackvib_ros.core.bands import PsdBandIntegrator, band_set
+    from trackvib_ros.core.filterbank import FilterBank
+    from trackvib_ros.core.spectra import StreamingWelch, WelchConfig
+
+    rows = []
+    bands = band_set(10, 10000)
+    seconds = 2.0 if quick else 10.0
+    cfg = WelchConfig(sample_rate_hz=FS, segment_length=4096)
+    for n_ch in (1, 32):
+        x = _signal(n_ch, seconds)
+
+        def ours_psd():
+            est = StreamingWelch(cfg, n_ch)
+            for blk in np.array_split(x, max(1, x.shape[1] // 2560), axis=1):
+                est.feed(blk)
+            PsdBandIntegrator(bands, cfg.resolution_hz, 2049).mean_square(est.psd())
+
+        def scipy_welch():
+            scipy.signal.welch(x, FS, nperseg=4096)
+
+        a = measure(ours_psd, repeats=3 if quick else 7)
+        b = measure(scipy_welch, repeats=3 if quick else 7)
+        rows.append(Row("spectral", f"streaming PSD + 1/3-oct, {n_ch} ch",
+                        a.rate(x.size) / 1e6, "Msamples/s/core", "scipy.signal.welch",
+                        b.rate(x.size) / 1e6))
+
+        fb = FilterBank(FS, bands, n_channels=n_ch)   # design + class-1 grading: once
+
+        def ours_bank():
+            for blk in np.array_split(x, max(1, x.shape[1] // 2560), axis=1):
+                fb.feed(blk)
+            fb.mean_square()
+
+        c = measure(ours_bank, repeats=2 if quick else 5)
+        pob = _pyoctaveband(x, quick)
+        rows.append(Row("spectral", f"filter bank 31 bands (class 1), {n_ch} ch",
+                        c.rate(x.size) / 1e6, "Msamples/s/core", "PyOctaveBand 2.0",
+                        pob))
+        ac = _acoustics(n_ch, seconds, quick)
+        if ac == ac:
+            rows.append(Row("spectral", f"filter bank 31 bands (class 1), {n_ch} ch",
+                            c.rate(x.size) / 1e6, "Msamples/s/core", "python-acoustics 0.2.6",
+                            ac))
+    return rows
+
+
+def _pyoctaveband(x: np.ndarray, quick: bool) -> float:
+    try:
+        import pyoctaveband
+    except ImportError:
+        return float("nan")
+
+    def go():
+        for ch in x:
+            pyoctaveband.octavefilter(ch, fs=int(FS), fraction=3, order=6, limits=[10, 10000])
+
+    return measure(go, repeats=1 if quick else 3).rate(x.size) / 1e6
+
+
+def _acoustics(n_ch: int, seconds: float, quick: bool) -> float:
+    """Runs baselines/acoustics_worker.py in the python-acoustics venv (made on demand)."""
+    py = ACOUSTICS_VENV / "bin" / "python"
+    if not py.exists():
+        if os.environ.get("TRACKVIB_BENCH_NO_ACOUSTICS"):
+            return float("nan")
+        base = getattr(sys, "_base_executable", None) or "python3"
+        subprocess.run([base, "-m", "venv", str(ACOUSTICS_VENV)], check=True)
+        subprocess.run([str(py), "-m", "pip", "install", "-q", "scipy==1.16.3", "numpy==2.3.*",
+                        "acoustics==0.2.6"], check=True)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)}
+    out = subprocess.run([str(py), str(Path(__file__).parent / "baselines" / "acoustics_worker.py"),
+                          str(n_ch), str(seconds), str(FS), "1" if quick else "3"],
+                         capture_output=True, text=True, env=env, timeout=1800)
+    if out.returncode:
+        print(out.stderr, file=sys.stderr)
+        return float("nan")
+    return json.loads(out.stdout)["msamples_per_s"]
