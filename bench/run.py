@@ -14,7 +14,7 @@ import platform
 import time
 from pathlib import Path
 
-BENCHES = ["conversion", "spectral"]
+BENCHES = ["conversion", "spectral", "track"]
 RESULTS = Path(__file__).parent / "results"
 
 

@@ -15,6 +15,7 @@ from .. import __version__
 # verb modules, imported lazily so that `trackvib spectrum` never loads rclpy
 VERBS = {
     "spectrum": "trackvib_ros.cli.spectrum",
+    "model": "trackvib_ros.cli.model",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

@@ -1,0 +1,115 @@
+"""``trackvib model bounds|resonances|receptance|decay|dispersion|show``: the track twin."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from ..core.track.periodic import analyse, dispersion
+from ..core.track.receptance import decay_rate_db_m, rail_receptance
+from ..core.track.resonances import resonance_table
+from ..io.tracks import dump_track, load_track
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("model", help="periodic track model: bounds, resonances, receptance, "
+                                     "decay, dispersion")
+    p.add_argument("what", choices=["bounds", "resonances", "receptance", "decay", "dispersion",
+                                    "show"])
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--track", help="YAML track description")
+    src.add_argument("--preset", help="preset name")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
+                   help="override a field, e.g. --set support.pad_stiffness_n_m=4e7")
+    p.add_argument("--fmax", type=float, default=1500.0, help="highest frequency, Hz")
+    p.add_argument("--fmin", type=float, default=10.0, help="lowest frequency (receptance, decay)")
+    p.add_argument("--points", type=int, default=500, help="frequencies (receptance, decay)")
+    p.add_argument("--position", choices=["midspan", "support"], default="midspan")
+    p.add_argument("--method", choices=["floquet", "en15461"], default="floquet",
+                   help="decay-rate method")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true")
+    fmt.add_argument("--csv", action="store_true")
+    p.add_argument("--plot", metavar="PNG", help="write a plot (needs matplotlib)")
+    p.set_defaults(func=run)
+
+
+def _r(v: float, nd: int = 3):
+    return None if not math.isfinite(v) else round(float(v), nd)
+
+
+def run(args) -> int:
+    track = load_track(args.track or args.preset, args.set)
+    if args.what == "show":
+        print(dump_track(track), end="")
+        return 0
+    if args.what == "bounds":
+        res = analyse(track, args.fmax)
+        doc = {"bounding_frequencies_hz": [_r(f) for f in res.bounding_frequencies_hz],
+               "mode_types": [b.mode_type for b in res.bounding],
+               "stop_bands_hz": [[_r(lo), _r(hi)] for lo, hi in res.stop_bands_hz],
+               "stop_band_total_hz": _r(res.stop_band_total_hz),
+               "pinned_pinned_hz": _r(res.first("pinned_pinned"))}
+        return _emit(args, doc, [("frequency_hz", "mode_type")] +
+                     [(d["bounding_frequencies_hz"][i], d["mode_types"][i])
+                      for d in [doc] for i in range(len(doc["mode_types"]))])
+    if args.what == "resonances":
+        doc = [{"name": r.name, "frequency_hz": _r(r.frequency_hz), "meaning": r.meaning}
+               for r in resonance_table(track, args.fmax)]
+        return _emit(args, doc, [("name", "frequency_hz", "meaning")] +
+                     [(d["name"], d["frequency_hz"], d["meaning"]) for d in doc])
+    freqs = np.geomspace(args.fmin, args.fmax, args.points)
+    if args.what == "receptance":
+        rec = rail_receptance(track, freqs, args.position)
+        doc = {"position": args.position, "frequencies_hz": [_r(f) for f in freqs],
+               "receptance_magnitude_m_n": [float(abs(v)) for v in rec.values_m_n],
+               "receptance_phase_deg": [_r(math.degrees(np.angle(v)), 2) for v in rec.values_m_n]}
+        _plot(args, freqs, np.abs(rec.values_m_n), "receptance |H| (m/N)", log=True)
+        return _emit(args, doc, [("frequency_hz", "magnitude_m_n", "phase_deg")] +
+                     list(zip(doc["frequencies_hz"], doc["receptance_magnitude_m_n"],
+                              doc["receptance_phase_deg"])))
+    if args.what == "decay":
+        dr = decay_rate_db_m(track, freqs, args.method)
+        doc = {"method": args.method, "frequencies_hz": [_r(f) for f in freqs],
+               "decay_rate_db_m": [_r(v, 4) for v in dr]}
+        _plot(args, freqs, dr, "decay rate (dB/m)", log=True)
+        return _emit(args, doc, [("frequency_hz", "decay_rate_db_m")] +
+                     list(zip(doc["frequencies_hz"], doc["decay_rate_db_m"])))
+    mus, f = dispersion(track)
+    keep = f.min(axis=0) <= args.fmax
+    doc = {"mu_rad": [_r(m, 4) for m in mus], "branches_hz": f[:, keep].T.round(3).tolist()}
+    _plot(args, mus, f[:, keep], "frequency (Hz)", xlabel="propagation constant mu (rad)")
+    return _emit(args, doc, [("mu_rad", *[f"branch{i}_hz" for i in range(int(keep.sum()))])] +
+                 [(m, *row) for m, row in zip(doc["mu_rad"], f[:, keep].round(3).tolist())])
+
+
+def _emit(args, doc, rows) -> int:
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        sep = "," if args.csv else "\t"
+        for row in rows:
+            print(sep.join(str(v) for v in row))
+    return 0
+
+
+def _plot(args, x, y, ylabel, log=False, xlabel="frequency (Hz)"):
+    if not args.plot:
+        return
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise OSError("--plot needs matplotlib (pip install matplotlib)") from None
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(x, y)
+    if log:
+        ax.set_xscale("log")
+        ax.set_yscale("log" if np.all(np.asarray(y) > 0) else "linear")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(args.plot, dpi=120)

@@ -1,0 +1,1 @@
+"""The track twin: description, periodic (Floquet) Timoshenko model, receptances, resonances."""

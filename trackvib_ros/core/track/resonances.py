@@ -1,0 +1,88 @@
+"""The twin's resonance table: named resonances with a frequency and a one-line meaning."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .description import Track
+from .lumped import hertz_stiffness_n_m, p2_frequency_hz, two_layer_frequencies
+from .periodic import PeriodicResult, analyse
+from .receptance import rail_receptance
+
+MEANINGS = {
+    "rail_on_pad": "rail mass bouncing on the pad stiffness (lower edge of the first pass band)",
+    "sleeper_on_foundation": "sleeper bouncing on the ballast / resilient layer",
+    "track_on_resilient_layer": "rail and second beam together on the bearings",
+    "pinned_pinned": "rail bending wave of wavelength 2 x spacing with nodes at the supports",
+    "p2": "unsprung mass bouncing on the track and contact stiffness",
+    "damper": "rail damper mass on its own spring (tuned frequency)",
+    "second_beam": "bending of the second beam between bearings",
+}
+
+
+@dataclass(frozen=True)
+class Resonance:
+    name: str
+    frequency_hz: float
+    meaning: str
+
+
+def static_point_stiffness_n_m(track: Track) -> float:
+    """Rail point stiffness at mid-span at 0.5 Hz (quasi-static), N/m."""
+    return float(1 / abs(rail_receptance(track, [0.5]).values_m_n[0]))
+
+
+def resonance_table(track: Track, fmax_hz: float = 1500.0,
+                    periodic: PeriodicResult | None = None) -> list[Resonance]:
+    """Resonances of ``track`` up to ``fmax_hz``, lowest first."""
+    res = periodic or analyse(track, fmax_hz)
+    table = []
+    seen = set()
+    for b in res.bounding:
+        name = {"rail_on_pad": "rail_on_pad", "pinned_pinned": "pinned_pinned",
+                "sleeper": "sleeper_on_foundation",
+                "second_beam": "second_beam"}.get(b.mode_type)
+        if name and name not in seen:
+            seen.add(name)
+            table.append(Resonance(name, b.frequency_hz, MEANINGS[name]))
+    if track.second_beam and "track_on_resilient_layer" not in seen:
+        rail_m = track.rail.mass_per_length_kg_m * track.cell_length_m
+        beam = track.second_beam
+        beam_m = beam.density_kg_m3 * beam.area_m2 * track.cell_length_m
+        f = float(np.sqrt(beam.bearing_stiffness_n_m / (rail_m + beam_m)) / (2 * np.pi))
+        table.append(Resonance("track_on_resilient_layer", f, MEANINGS["track_on_resilient_layer"]))
+    if track.sleeper and "sleeper_on_foundation" not in seen:
+        f = two_layer_frequencies(track.rail.mass_per_length_kg_m * track.support.spacing_m,
+                                  track.support.pad_stiffness_n_m, track.sleeper.mass_kg,
+                                  track.foundation.stiffness_n_m)
+        table.append(Resonance("sleeper_on_foundation", float(f[1]),
+                               MEANINGS["sleeper_on_foundation"]))
+    if track.rail_damper and "damper" not in seen:
+        table.append(Resonance("damper", track.rail_damper.tuned_frequency_hz, MEANINGS["damper"]))
+    ws = track.wheelset
+    k_h = hertz_stiffness_n_m(ws.static_wheel_load_n, ws.wheel_diameter_m / 2)
+    table.append(Resonance("p2", p2_frequency_hz(ws.unsprung_mass_kg,
+                                                 static_point_stiffness_n_m(track), k_h),
+                           MEANINGS["p2"]))
+    for i, f in enumerate(ws.mode_frequencies_hz):
+        table.append(Resonance(f"wheelset_mode_{i + 1}", f, "wheelset resonance (input)"))
+    return sorted((r for r in table if r.frequency_hz <= fmax_hz), key=lambda r: r.frequency_hz)
+
+
+def wheel_rail_proximity(track: Track, tolerance: float = 0.1,
+                         table: list[Resonance] | None = None) -> list[tuple[str, str, float]]:
+    """Pairs (track resonance, wheelset mode, frequency ratio) within ``tolerance`` of 1.
+
+    The Beijing ladder study's risk: a track peak close to a wheelset peak.
+    """
+    table = table or resonance_table(track)
+    track_res = [r for r in table if not r.name.startswith("wheelset_mode")]
+    wheel = [r for r in table if r.name.startswith("wheelset_mode")]
+    out = []
+    for t in track_res:
+        for w in wheel:
+            ratio = t.frequency_hz / w.frequency_hz
+            if abs(ratio - 1) <= tolerance:
+                out.append((t.name, w.name, ratio))
+    return out

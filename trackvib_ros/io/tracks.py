@@ -1,0 +1,31 @@
+"""Track descriptions from YAML files or preset names (YAML loaded with safe_load only)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from ..core.errors import ConfigError
+from ..core.track.description import Track, track_from_dict, with_overrides
+from ..core.track.presets import PRESETS, preset
+
+
+def load_track(source: str, overrides: list[str] | None = None) -> Track:
+    """A preset name (see PRESETS) or the path of a YAML track description."""
+    if source in PRESETS:
+        track = preset(source)
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ConfigError(f"{source!r} is neither a preset ({', '.join(PRESETS)}) "
+                              "nor a YAML file")
+        try:
+            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+        track = track_from_dict(data, name=path.stem)
+    return with_overrides(track, overrides) if overrides else track
+
+
+def dump_track(track: Track) -> str:
+    return yaml.safe_dump(track.to_dict(), sort_keys=False)
