@@ -1,7 +1,5 @@
-"""Track model timings (absolute ms on this CPU): bounds + resonance table, receptance.
-
-Baseline in the same run: the same receptance by a direct sparse solve of a 160-bay
-finite track (the independent check of the tests), per frequency.
+"""Track model timings (absolute ms on this CPU; issue targets: bounds + resonance table
+under 50 ms, receptance at 2000 frequencies under 1 s, so the twin can be refitted each pass).
 """
 from __future__ import annotations
 

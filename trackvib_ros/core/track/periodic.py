@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .blas import single_blas_thread
 from .cell import Cell, build_cell
 from .description import Track
 
@@ -100,6 +101,11 @@ def default_elements_per_bay(track: Track, per_cell: int = 16) -> int:
 def analyse(track: Track, fmax_hz: float = 1500.0, elements_per_bay: int | None = None,
             n_mu: int = 41) -> PeriodicResult:
     """Bounding frequencies (with mode types), pass and stop bands in [0, fmax_hz]."""
+    with single_blas_thread():
+        return _analyse(track, fmax_hz, elements_per_bay, n_mu)
+
+
+def _analyse(track, fmax_hz, elements_per_bay, n_mu) -> PeriodicResult:
     cell = build_cell(track, "support", elements_per_bay or default_elements_per_bay(track))
     bounding = []
     for mu in (0.0, np.pi):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .blas import single_blas_thread
 from .cell import Cell, build_cell
 from .description import Track
 
@@ -77,9 +78,10 @@ def rail_receptance(track: Track, frequencies_hz, position: str = "midspan",
     cell = build_cell(track, "midspan" if position == "midspan" else "support", elements_per_bay)
     f = np.asarray(frequencies_hz, dtype=float)
     out = np.empty(f.size, complex)
-    for j, fj in enumerate(f):
-        wv = waves(cell, 2 * np.pi * fj)
-        out[j] = np.linalg.inv(wv.k_left + wv.k_right)[0, 0]
+    with single_blas_thread():
+        for j, fj in enumerate(f):
+            wv = waves(cell, 2 * np.pi * fj)
+            out[j] = np.linalg.inv(wv.k_left + wv.k_right)[0, 0]
     return Receptance(f, out, position)
 
 
