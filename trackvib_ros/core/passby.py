@@ -1,0 +1,143 @@
+"""Pass-by detection on rail acceleration: pass boundaries, axle impacts and train speed.
+
+Envelope: RMS of the rail acceleration in windows of ``window_s`` (default 10 ms). The
+ambient level is the 10th percentile of the envelope over the record (at least a tenth
+of a monitoring record lies between trains) or a given noise floor. A pass is where the envelope exceeds the
+ambient by ``threshold_db``; passes closer than ``merge_gap_s`` are one train.
+Axle impacts: local maxima of the envelope (in dB, smoothed over SMOOTH windows) within
+the pass (vertex of a parabola through the peak and its neighbours), at least ``min_axle_gap_s`` apart, standing ``axle_prominence_db`` above their
+surroundings and within ``axle_drop_db`` of the pass maximum (vibration decays along the
+rail, so each wheel's contribution peaks when it is over the sensor).
+Speed from axle spacing (brief, section 1): the shortest repeated interval between axles
+is the bogie wheelbase b, so v = b / median(dt_bogie).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from .errors import ConfigError, InputError
+from .spectra import check_finite
+
+SMOOTH = 5   # envelope windows averaged before the axle peaks are sought
+AMBIENT_PERCENTILE = 10.0
+BOUNDARY_SMOOTH_S = 0.1
+
+
+@dataclass(frozen=True, kw_only=True)
+class PassbyConfig:
+    window_s: float = 0.004
+    threshold_db: float = 10.0
+    merge_gap_s: float = 2.0
+    min_pass_s: float = 0.3
+    min_axle_gap_s: float = 0.03
+    axle_drop_db: float = 15.0
+    axle_prominence_db: float = 3.0
+    bogie_wheelbase_m: float = 2.5
+    max_speed_m_s: float = 100.0
+
+    def __post_init__(self):
+        for name in ("window_s", "threshold_db", "merge_gap_s", "min_pass_s", "min_axle_gap_s",
+                     "axle_drop_db", "axle_prominence_db", "bogie_wheelbase_m", "max_speed_m_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"{name} must be finite and > 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class PassBy:
+    """One detected pass: times in s from the start of the record analysed."""
+
+    start_s: float
+    end_s: float
+    axle_times_s: tuple[float, ...]
+    speed_m_s: float          # NaN when fewer than two axles of a bogie were found
+    speed_std_m_s: float
+    peak_level_ratio_db: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+
+def envelope(x: np.ndarray, sample_rate_hz: float, window_s: float) -> tuple[np.ndarray, float]:
+    """(RMS per window of ``window_s``, window length in s) of a 1-D signal."""
+    n = max(1, int(round(window_s * sample_rate_hz)))
+    k = x.size // n
+    if k < 3:
+        raise InputError(f"{x.size} samples are too few for windows of {n}")
+    env = np.sqrt(np.mean((x[:k * n] - np.mean(x)).reshape(k, n) ** 2, axis=1))
+    return env, n / sample_rate_hz
+
+
+def detect_passes(x, sample_rate_hz: float, config: PassbyConfig = PassbyConfig(),
+                  ambient_rms: float | None = None) -> list[PassBy]:
+    """Passes in a rail acceleration record ``x`` (m/s^2) at ``sample_rate_hz``."""
+    x = check_finite(np.asarray(x).ravel())
+    env, dt = envelope(x, sample_rate_hz, config.window_s)
+    # boundaries on a 0.1 s running RMS: a 4 ms window of noise scatters by about 7 %
+    n_smooth = max(1, int(round(BOUNDARY_SMOOTH_S / dt)))
+    slow = np.sqrt(np.convolve(env ** 2, np.ones(n_smooth) / n_smooth, mode="same"))
+    floor = ambient_rms if ambient_rms else float(np.percentile(slow, AMBIENT_PERCENTILE))
+    if floor <= 0:
+        return []
+    active = slow > floor * 10 ** (config.threshold_db / 20)
+    spans = _spans(active, dt, config.merge_gap_s)
+    out = []
+    for i0, i1 in spans:
+        if (i1 - i0) * dt < config.min_pass_s:
+            continue
+        out.append(_analyse_pass(env, dt, i0, i1, floor, config))
+    return out
+
+
+def _spans(active: np.ndarray, dt: float, merge_gap_s: float) -> list[tuple[int, int]]:
+    idx = np.flatnonzero(np.diff(np.concatenate([[0], active.astype(int), [0]])))
+    spans = list(zip(idx[::2], idx[1::2]))
+    merged: list[tuple[int, int]] = []
+    for a, b in spans:
+        if merged and (a - merged[-1][1]) * dt <= merge_gap_s:
+            merged[-1] = (merged[-1][0], b)
+        else:
+            merged.append((a, b))
+    return merged
+
+
+def _analyse_pass(env, dt, i0, i1, floor, config) -> PassBy:
+    seg = env[i0:i1]
+    peak = seg.max()
+    db = 20 * np.log10(np.convolve(seg, np.ones(SMOOTH) / SMOOTH, mode="same") + 1e-30)
+    dist = max(1, int(config.min_axle_gap_s / dt))
+    idx, _ = scipy.signal.find_peaks(db, height=db.max() - config.axle_drop_db, distance=dist,
+                                     prominence=config.axle_prominence_db)
+    axles = tuple(float((i0 + i + 0.5 + _vertex(db, i)) * dt) for i in idx)
+    speed, std = speed_from_axles(axles, config.bogie_wheelbase_m, config.max_speed_m_s)
+    return PassBy(start_s=i0 * dt, end_s=i1 * dt, axle_times_s=axles, speed_m_s=speed,
+                  speed_std_m_s=std, peak_level_ratio_db=float(20 * np.log10(peak / floor)))
+
+
+def _vertex(y: np.ndarray, i: int) -> float:
+    """Offset (in samples, |offset| <= 0.5) of the parabola's vertex through y[i-1..i+1]."""
+    if i == 0 or i == y.size - 1:
+        return 0.0
+    den = y[i - 1] - 2 * y[i] + y[i + 1]
+    return float(np.clip(0.5 * (y[i - 1] - y[i + 1]) / den, -0.5, 0.5)) if den < 0 else 0.0
+
+
+def speed_from_axles(axle_times_s, bogie_wheelbase_m: float,
+                     max_speed_m_s: float = 100.0) -> tuple[float, float]:
+    """(speed, standard deviation), m/s, from the bogie intervals among axle times."""
+    t = np.sort(np.asarray(axle_times_s, dtype=float))
+    if t.size < 2:
+        return float("nan"), float("nan")
+    gaps = np.diff(t)
+    gaps = gaps[gaps >= bogie_wheelbase_m / max_speed_m_s]
+    if gaps.size == 0:
+        return float("nan"), float("nan")
+    bogie = gaps[gaps <= 1.3 * gaps.min()]
+    v = bogie_wheelbase_m / bogie
+    std = float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else float("nan")
+    return float(bogie_wheelbase_m / np.median(bogie)), std
