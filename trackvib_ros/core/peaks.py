@@ -10,6 +10,7 @@ the bins within +-``lobe_bins`` of the peak (the window's main lobe), dB re 1e-6
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,7 +60,9 @@ def find_peaks(psd, resolution_hz: float, *, averages: float = 1.0, min_snr_db: 
     idx = idx[(idx > 0) & (idx < psd.size - 1)]
     if idx.size == 0:
         return []
-    widths = scipy.signal.peak_widths(psd, idx, rel_height=0.5)[0] * resolution_hz
+    with warnings.catch_warnings():  # flat-topped bins give zero widths: reported as 0 Hz
+        warnings.simplefilter("ignore", RuntimeWarning)   # scipy PeakPropertyWarning
+        widths = scipy.signal.peak_widths(psd, idx, rel_height=0.5)[0] * resolution_hz
     out = []
     log_p = np.log(psd + tiny)
     for i, w in zip(idx, widths):

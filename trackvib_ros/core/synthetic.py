@@ -2,7 +2,7 @@
 vehicle-track interaction simulator): for tests, benchmarks and the bundled demo bag.
 
 Rail acceleration at a sensor at x = 0 while axles pass at speed v:
-  a_r(t) = sum_axles g(d) [A_c sin(2 pi v t / lambda + phi_axle) + A_n n(t) + impact(t)]
+  a_r(t) = sum_axles g(d) [A_c sin(2 pi (v t - x_k) / lambda) + A_n n(t) + impact(t)]
            + A_amb n_amb(t) + sum_k A_k sin(2 pi f_k t)  (fixed-frequency "resonance" tones)
 with d = v (t - t_axle) the axle's distance to the sensor and the attenuation
 g(d) = 10^(-DR_near |d| / 20) + f_far 10^(-DR |d| / 20): a near field that falls quickly
@@ -74,9 +74,9 @@ def rail_and_sleeper(s: PassScenario) -> tuple[np.ndarray, np.ndarray]:
         g = 10 ** (-s.near_field_decay_db_m * d / 20) + \
             s.far_field_fraction * 10 ** (-s.decay_rate_db_m * d / 20)
         part = s.roughness_amplitude_m_s2 * rng.standard_normal(n)
-        if s.corrugation_wavelength_m > 0:
+        if s.corrugation_wavelength_m > 0:   # every wheel meets the same corrugation
             part += s.corrugation_amplitude_m_s2 * np.sin(
-                2 * np.pi * s.speed_m_s * t / s.corrugation_wavelength_m + 0.7 * k)
+                2 * np.pi * (s.speed_m_s * t - s.axle_positions_m[k]) / s.corrugation_wavelength_m)
         for f in s.tones_hz:
             part += s.tone_amplitude_m_s2 * np.sin(2 * np.pi * f * t + 1.3 * k)
         rail += g * part
@@ -95,8 +95,8 @@ def rail_and_sleeper(s: PassScenario) -> tuple[np.ndarray, np.ndarray]:
 def expected_rms(s: PassScenario, t) -> np.ndarray:
     """Noise-free expectation of the rail RMS envelope at times t (impacts left out), m/s^2.
 
-    Roughness noise adds in power over the axles; the corrugation (phase 0.7 k at axle k)
-    and the tones (phase 1.3 k) add coherently.
+    Roughness noise adds in power over the axles; the corrugation (phase -2 pi x_k / lambda
+    at the axle at x_k) and the tones (phase 1.3 k) add coherently.
     """
     t = np.asarray(t, dtype=float)
     ms = np.full(t.shape, s.ambient_m_s2 ** 2)
@@ -107,7 +107,8 @@ def expected_rms(s: PassScenario, t) -> np.ndarray:
         g = 10 ** (-s.near_field_decay_db_m * d / 20) + \
             s.far_field_fraction * 10 ** (-s.decay_rate_db_m * d / 20)
         ms += (g * s.roughness_amplitude_m_s2) ** 2
-        corr += g * np.exp(0.7j * k)
+        if s.corrugation_wavelength_m > 0:
+            corr += g * np.exp(-2j * np.pi * s.axle_positions_m[k] / s.corrugation_wavelength_m)
         tone += g * np.exp(1.3j * k)
     if s.corrugation_wavelength_m > 0:
         ms += 0.5 * s.corrugation_amplitude_m_s2 ** 2 * np.abs(corr) ** 2

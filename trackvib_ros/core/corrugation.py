@@ -1,0 +1,211 @@
+"""Passing-frequency analysis, wavelength bands, frequency fixing and corrugation risk.
+
+Brief, section 3: a periodic irregularity of wavelength lambda excites the contact at the
+passing frequency f = v / lambda, so a pass-by peak at f and speed v points to
+lambda = v / f; an order-n polygon on a wheel of diameter D gives n = pi D f / v.
+Wavelength bands (EN 13231-3:2006 grinding acceptance): 10-30, 30-100, 100-300,
+300-1000 mm; the RMS of a band is the acceleration RMS between v / lambda_max and
+v / lambda_min (bounded by the analysed frequency range).
+
+Frequency fixing (Grassie): over passes at different speeds fit log f = a + beta log v
+by least squares. beta = 0: the frequency is fixed (a resonance that can grow
+corrugation); beta = 1: the wavelength is fixed (an irregularity already on the rail or
+wheel). The verdict needs the 95 % interval of beta within a margin of 0 or of 1.
+
+Corrugation risk (explainable, 0-1): the mean of logistic terms, each reported:
+  band_excess   level excess (dB) over the learnt baseline in the 1/3-octave bands that hold
+                the model's pinned-pinned and P2 frequencies, or of the strongest tonal peak;
+  tonality      SNR (dB) of the strongest peak in the corrugation range;
+  coincidence   1 when that peak lies within ``tolerance`` of a model resonance, else 0;
+  fixing        the frequency-fixing verdict's confidence when it is "fixed_frequency".
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.stats
+
+from .bands import PsdBandIntegrator, band_rms, band_set
+from .errors import InputError
+from .levels import level_db
+from .peaks import Peak, find_peaks
+
+EN13231_BANDS_M = ((0.010, 0.030), (0.030, 0.100), (0.100, 0.300), (0.300, 1.000))
+
+
+@dataclass(frozen=True)
+class WavelengthPeak:
+    frequency_hz: float
+    wavelength_m: float
+    level_db: float
+    snr_db: float
+    width_hz: float
+    polygon_order: float
+    nearest_resonance: str = ""
+    nearest_resonance_hz: float = float("nan")
+
+
+@dataclass(frozen=True)
+class PassAnalysis:
+    speed_m_s: float
+    peaks: tuple[WavelengthPeak, ...]
+    band_lower_m: tuple[float, ...]
+    band_upper_m: tuple[float, ...]
+    band_rms_m_s2: tuple[float, ...]
+    third_octave_mid_hz: np.ndarray = field(repr=False)
+    third_octave_db: np.ndarray = field(repr=False)
+
+
+def passing_analysis(psd, resolution_hz: float, speed_m_s: float, *, averages: float = 1.0,
+                     f_min_hz: float = 20.0, f_max_hz: float | None = None,
+                     wheel_diameter_m: float = 0.84, resonances: dict | None = None,
+                     tolerance: float = 0.1, max_peaks: int = 5,
+                     polygon_max_hz: float = 100.0) -> PassAnalysis:
+    """Peaks with wavelengths, EN 13231 band RMS and 1/3-octave levels of a pass PSD."""
+    if not (math.isfinite(speed_m_s) and speed_m_s > 0):
+        raise InputError(f"speed must be finite and > 0 m/s, got {speed_m_s}")
+    psd = np.asarray(psd, dtype=float)
+    nyq = (psd.size - 1) * resolution_hz
+    f_max_hz = min(f_max_hz or nyq, nyq)
+    found = find_peaks(psd, resolution_hz, averages=averages, f_min_hz=f_min_hz,
+                       f_max_hz=f_max_hz, max_peaks=max_peaks)
+    peaks = tuple(_wavelength_peak(p, speed_m_s, wheel_diameter_m, resonances or {}, tolerance,
+                                   polygon_max_hz) for p in found)
+    lo_m, hi_m, rms_b = [], [], []
+    for lam_lo, lam_hi in EN13231_BANDS_M:
+        f_lo, f_hi = max(speed_m_s / lam_hi, f_min_hz), min(speed_m_s / lam_lo, f_max_hz)
+        lo_m.append(lam_lo)
+        hi_m.append(lam_hi)
+        rms_b.append(float(band_rms(psd, resolution_hz, f_lo, f_hi)) if f_hi > f_lo else math.nan)
+    bands = band_set(max(f_min_hz, 10.0), f_max_hz / 1.13)
+    ms = PsdBandIntegrator(bands, resolution_hz, psd.size).mean_square(psd)
+    return PassAnalysis(speed_m_s, peaks, tuple(lo_m), tuple(hi_m), tuple(rms_b),
+                        bands.mid_hz, level_db(ms))
+
+
+def _wavelength_peak(p: Peak, v: float, d: float, resonances: dict, tol: float,
+                     polygon_max_hz: float) -> WavelengthPeak:
+    name, f_res = "", math.nan
+    if resonances:
+        name, f_res = min(resonances.items(), key=lambda kv: abs(math.log(p.frequency_hz / kv[1])))
+        if abs(p.frequency_hz / f_res - 1) > tol:
+            name, f_res = "", math.nan
+    order = math.pi * d * p.frequency_hz / v if p.frequency_hz <= polygon_max_hz else math.nan
+    return WavelengthPeak(p.frequency_hz, v / p.frequency_hz, p.level_db, p.snr_db, p.width_hz,
+                          order, name, f_res)
+
+
+@dataclass(frozen=True)
+class FixingResult:
+    mechanism: str            # "fixed_frequency", "fixed_wavelength" or "unknown"
+    exponent: float           # beta in f ~ v^beta
+    exponent_ci95: tuple[float, float]
+    confidence: float         # 0-1
+    passes: int
+
+
+def frequency_fixing(speeds_m_s, frequencies_hz, min_speed_ratio: float = 1.2,
+                     margin: float = 0.25) -> FixingResult:
+    """Tell fixed frequency from fixed wavelength over passes at different speeds.
+
+    A verdict needs the 95 % interval of beta inside (target - margin, target + margin)
+    with target 0 or 1 (an equivalence test: a statistically significant but tiny slope,
+    such as estimator drift, still counts as fixed). Confidence: 1 minus the interval's
+    farthest distance from the target over ``margin``.
+    """
+    v = np.asarray(speeds_m_s, dtype=float)
+    f = np.asarray(frequencies_hz, dtype=float)
+    ok = np.isfinite(v) & np.isfinite(f) & (v > 0) & (f > 0)
+    v, f = v[ok], f[ok]
+    if v.size < 3 or v.max() / v.min() < min_speed_ratio:
+        return FixingResult("unknown", math.nan, (math.nan, math.nan), 0.0, int(v.size))
+    res = scipy.stats.linregress(np.log(v), np.log(f))
+    t = scipy.stats.t.ppf(0.975, v.size - 2)
+    lo, hi = float(res.slope - t * res.stderr), float(res.slope + t * res.stderr)
+    for mech, target in (("fixed_frequency", 0.0), ("fixed_wavelength", 1.0)):
+        far = max(abs(lo - target), abs(hi - target))
+        if far < margin:
+            return FixingResult(mech, float(res.slope), (lo, hi), 1.0 - far / margin, int(v.size))
+    return FixingResult("unknown", float(res.slope), (lo, hi), 0.0, int(v.size))
+
+
+@dataclass
+class Baseline:
+    """Normal 1/3-octave levels (dB re 1e-6 m/s^2) learnt from known-good passes."""
+
+    mid_hz: np.ndarray | None = None
+    sum_db: np.ndarray | None = None
+    sum_sq_db: np.ndarray | None = None
+    passes: int = 0
+
+    def learn(self, mid_hz: np.ndarray, levels_db: np.ndarray) -> None:
+        levels = np.where(np.isfinite(levels_db), levels_db, np.nan)
+        if self.mid_hz is None:
+            self.mid_hz = np.asarray(mid_hz, dtype=float)
+            self.sum_db = np.zeros_like(self.mid_hz)
+            self.sum_sq_db = np.zeros_like(self.mid_hz)
+        if len(mid_hz) != len(self.mid_hz) or not np.allclose(mid_hz, self.mid_hz):
+            raise InputError("baseline passes must share their 1/3-octave bands")
+        self.sum_db += np.nan_to_num(levels)
+        self.sum_sq_db += np.nan_to_num(levels) ** 2
+        self.passes += 1
+
+    def mean_db(self) -> np.ndarray:
+        if not self.passes:
+            raise InputError("no baseline pass learnt yet")
+        return self.sum_db / self.passes
+
+    def level_at(self, f_hz: float) -> tuple[float, float]:
+        """(baseline level dB, band mid Hz) of the band that holds ``f_hz``."""
+        i = int(np.argmin(np.abs(np.log(self.mid_hz / f_hz))))
+        return float(self.mean_db()[i]), float(self.mid_hz[i])
+
+
+@dataclass(frozen=True)
+class Risk:
+    value: float
+    terms: dict
+    driver: str
+    band_hz: float
+
+    @property
+    def corrugated(self) -> bool:
+        return self.value >= 0.5
+
+
+def _logistic(x: float, mid: float, width: float) -> float:
+    return float(1 / (1 + math.exp(-(x - mid) / width)))
+
+
+def corrugation_risk(analysis: PassAnalysis, baseline: Baseline | None = None,
+                     resonances: dict | None = None, fixing: FixingResult | None = None,
+                     corrugation_range_hz: tuple = (50.0, 1500.0)) -> Risk:
+    """Graded, explainable corrugation risk of one pass (see module docstring)."""
+    lo, hi = corrugation_range_hz
+    cands = [p for p in analysis.peaks if lo <= p.frequency_hz <= hi]
+    top = max(cands, key=lambda p: p.snr_db, default=None)
+    terms = {}
+    mids, levels = analysis.third_octave_mid_hz, analysis.third_octave_db
+    probe = [top.frequency_hz] if top else []
+    for name in ("pinned_pinned", "p2"):
+        if resonances and name in resonances:
+            probe.append(resonances[name])
+    excess, band_hz = 0.0, math.nan
+    if baseline is not None and baseline.passes and probe:
+        for f in probe:
+            base, mid = baseline.level_at(f)
+            i = int(np.argmin(np.abs(np.log(mids / f))))
+            if np.isfinite(levels[i]) and levels[i] - base > excess:
+                excess, band_hz = float(levels[i] - base), mid
+        terms["band_excess"] = _logistic(excess, 6.0, 1.5)
+    terms["tonality"] = _logistic(top.snr_db if top else 0.0, 15.0, 3.0)
+    terms["coincidence"] = 1.0 if top and top.nearest_resonance else 0.0
+    if fixing is not None and fixing.mechanism != "unknown":
+        terms["fixing"] = fixing.confidence if fixing.mechanism == "fixed_frequency" else 0.0
+    weights = {"band_excess": 2.0, "tonality": 1.0, "coincidence": 1.0, "fixing": 1.0}
+    value = sum(weights[k] * v for k, v in terms.items()) / sum(weights[k] for k in terms)
+    driver = max(terms, key=lambda k: weights[k] * terms[k])
+    return Risk(float(value), terms, driver, band_hz if math.isfinite(band_hz) else (
+        top.frequency_hz if top else math.nan))

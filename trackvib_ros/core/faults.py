@@ -1,0 +1,162 @@
+"""Sensor-fault checks on incoming blocks, per station and per channel.
+
+Block level (stream health): sequence gaps, repeats and restarts; stamps that jump
+forwards or backwards against the expected stamp (previous stamp + its duration) by more
+than ``stamp_tolerance_s``; sample rates other than the configured one; channel sets that
+change; empty blocks. Channel level: NaN/inf samples, clipping (samples at or beyond the
+channel's full scale, or a plateau of identical extreme values), flat line (standard
+deviation below ``flat_std_m_s2``), and a dead channel (flat for ``dead_after_s``).
+Each finding is a Fault; channels with a fault that makes their numbers meaningless (nan,
+clipping, flat line, dead) are reported in ``bad_channels`` so the caller can drop them
+and keep the healthy ones flowing.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .blocks import Block
+
+FAULT_KINDS = ("nan", "clipping", "flat_line", "dead_channel", "sequence_gap", "sequence_repeat",
+               "sequence_restart", "stamp_jump", "timing_jitter", "rate_mismatch",
+               "channel_set_changed", "empty_block")
+DROP_CHANNEL = {"nan", "clipping", "flat_line", "dead_channel"}
+
+
+@dataclass(frozen=True, kw_only=True)
+class FaultConfig:
+    expected_rate_hz: float | None = None
+    rate_tolerance: float = 1e-6
+    stamp_tolerance_s: float = 0.002
+    jitter_tolerance_s: float = 0.0002
+    flat_std_m_s2: float = 1e-6
+    dead_after_s: float = 10.0
+    clip_fraction: float = 0.99
+    plateau_samples: int = 4
+
+
+@dataclass(frozen=True)
+class Fault:
+    kind: str
+    source: str          # channel id, or the station id for stream faults
+    value: float
+    threshold: float
+    reason: str
+
+
+@dataclass
+class Verdict:
+    faults: list[Fault] = field(default_factory=list)
+    bad_channels: set[str] = field(default_factory=set)
+    reject_block: bool = False
+
+
+class FaultMonitor:
+    """Stateful checks of one station's block stream; counts everything it rejects."""
+
+    def __init__(self, config: FaultConfig = FaultConfig()) -> None:
+        self.config = config
+        self._last_seq: int | None = None
+        self._expected_stamp_ns: int | None = None
+        self._channels: tuple[str, ...] | None = None
+        self._flat_since: dict[str, float] = {}
+        self.counts: dict[str, int] = {k: 0 for k in FAULT_KINDS}
+        self.blocks_seen = 0
+        self.blocks_rejected = 0
+
+    def check(self, block: Block) -> Verdict:
+        v = Verdict()
+        self.blocks_seen += 1
+        self._stream(block, v)
+        if not v.reject_block:
+            for c, ch in enumerate(block.channels):
+                self._channel(block, c, ch, v)
+        for f in v.faults:
+            self.counts[f.kind] += 1
+        if v.reject_block:
+            self.blocks_rejected += 1
+        return v
+
+    def _add(self, v: Verdict, kind: str, source: str, value: float, threshold: float,
+             reason: str) -> None:
+        v.faults.append(Fault(kind, source, float(value), float(threshold), reason))
+        if kind in DROP_CHANNEL:
+            v.bad_channels.add(source)
+
+    def _stream(self, b: Block, v: Verdict) -> None:
+        cfg, st = self.config, b.station_id
+        if b.samples_per_channel == 0 or not b.channels:
+            self._add(v, "empty_block", st, 0, 1, f"block {b.sequence} holds no samples")
+            v.reject_block = True
+            self._last_seq, self._expected_stamp_ns = b.sequence, None   # it did arrive
+            return
+        if cfg.expected_rate_hz and abs(b.sample_rate_hz / cfg.expected_rate_hz - 1) > \
+                cfg.rate_tolerance:
+            self._add(v, "rate_mismatch", st, b.sample_rate_hz, cfg.expected_rate_hz,
+                      f"block {b.sequence} at {b.sample_rate_hz:g} Hz, expected "
+                      f"{cfg.expected_rate_hz:g} Hz")
+            v.reject_block = True
+        ids = tuple(ch.id for ch in b.channels)
+        if self._channels is not None and ids != self._channels:
+            self._add(v, "channel_set_changed", st, len(ids), len(self._channels),
+                      f"channels changed from {list(self._channels)} to {list(ids)}")
+        self._channels = ids
+        if self._last_seq is not None:
+            step = b.sequence - self._last_seq
+            if step == 0:
+                self._add(v, "sequence_repeat", st, b.sequence, self._last_seq,
+                          f"block {b.sequence} repeated")
+                v.reject_block = True
+                return
+            if step > 1:
+                self._add(v, "sequence_gap", st, step - 1, 0,
+                          f"{step - 1} block(s) missing before {b.sequence}")
+            elif step < 0:
+                self._add(v, "sequence_restart", st, b.sequence, self._last_seq,
+                          f"sequence went back from {self._last_seq} to {b.sequence}")
+        if self._expected_stamp_ns is not None and self._last_seq is not None and \
+                b.sequence == self._last_seq + 1:
+            err = (b.stamp_ns - self._expected_stamp_ns) * 1e-9
+            if abs(err) > cfg.stamp_tolerance_s:
+                self._add(v, "stamp_jump", st, err, cfg.stamp_tolerance_s,
+                          f"stamp of block {b.sequence} is {err * 1e3:+.1f} ms off the "
+                          "expected continuation")
+            elif abs(err) > cfg.jitter_tolerance_s:
+                self._add(v, "timing_jitter", st, err, cfg.jitter_tolerance_s,
+                          f"stamp of block {b.sequence} jitters {err * 1e6:+.0f} us")
+        self._last_seq = b.sequence
+        # after a block at the wrong rate its duration is unknown: skip one stamp check
+        self._expected_stamp_ns = None if v.reject_block else b.end_stamp_ns
+
+    def _channel(self, b: Block, c: int, ch, v: Verdict) -> None:
+        x = b.samples[c]
+        cfg = self.config
+        bad = x.size - int(np.count_nonzero(np.isfinite(x)))
+        if bad:
+            self._add(v, "nan", ch.id, bad, 0, f"{bad} of {x.size} samples are NaN or infinite")
+            return
+        peak = float(np.max(np.abs(x)))
+        if ch.full_scale_m_s2 > 0 and peak >= cfg.clip_fraction * ch.full_scale_m_s2:
+            n = int(np.count_nonzero(np.abs(x) >= cfg.clip_fraction * ch.full_scale_m_s2))
+            self._add(v, "clipping", ch.id, peak, ch.full_scale_m_s2,
+                      f"{n} samples at or beyond {cfg.clip_fraction:.0%} of the "
+                      f"{ch.full_scale_m_s2:g} m/s^2 range")
+        elif peak > 0 and np.count_nonzero(np.abs(x) == peak) >= cfg.plateau_samples and \
+                np.std(x) > cfg.flat_std_m_s2:
+            self._add(v, "clipping", ch.id, peak, peak,
+                      f"{np.count_nonzero(np.abs(x) == peak)} samples stuck at {peak:g} m/s^2")
+        std = float(np.std(x))
+        t_end = (b.end_stamp_ns) * 1e-9
+        if std < cfg.flat_std_m_s2:
+            since = self._flat_since.setdefault(ch.id, b.stamp_ns * 1e-9)
+            if t_end - since >= cfg.dead_after_s:
+                self._add(v, "dead_channel", ch.id, t_end - since, cfg.dead_after_s,
+                          f"flat for {t_end - since:.1f} s")
+            else:
+                self._add(v, "flat_line", ch.id, std, cfg.flat_std_m_s2,
+                          f"standard deviation {std:.2e} m/s^2 below {cfg.flat_std_m_s2:g}")
+        else:
+            self._flat_since.pop(ch.id, None)
+
