@@ -25,6 +25,11 @@ setup(
     entry_points={
         "console_scripts": [
             "trackvib = trackvib_ros.cli.main:main",
+            "trackvib_ingest = trackvib_ros.ros.suite:ingest_main",
+            "trackvib_spectral = trackvib_ros.ros.suite:spectral_main",
+            "trackvib_corrugation = trackvib_ros.ros.suite:corrugation_main",
+            "trackvib_twin = trackvib_ros.ros.suite:twin_main",
+            "trackvib_alerts = trackvib_ros.ros.suite:alerts_main",
         ],
     },
 )

@@ -18,6 +18,9 @@ string kind
 uint8 severity
 # Channel or node the alert is about.
 string source
+# The condition within kind and source, e.g. the fault ("flat_line", "sequence_gap"), "risk",
+# "passing_frequency", "pad_stiffness": alerts of one (kind, source, condition) raise and clear together.
+string condition
 # Pass-by it belongs to (0 when none).
 uint64 pass_id
 # The triggering quantities; NaN where not applicable.

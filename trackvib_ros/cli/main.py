@@ -16,6 +16,7 @@ from .. import __version__
 VERBS = {
     "spectrum": "trackvib_ros.cli.spectrum",
     "model": "trackvib_ros.cli.model",
+    "run": "trackvib_ros.cli.run",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

@@ -78,6 +78,12 @@ def detect_passes(x, sample_rate_hz: float, config: PassbyConfig = PassbyConfig(
     """Passes in a rail acceleration record ``x`` (m/s^2) at ``sample_rate_hz``."""
     x = check_finite(np.asarray(x).ravel())
     env, dt = envelope(x, sample_rate_hz, config.window_s)
+    return passes_in_envelope(env, dt, config, ambient_rms)
+
+
+def passes_in_envelope(env: np.ndarray, dt: float, config: PassbyConfig = PassbyConfig(),
+                       ambient_rms: float | None = None) -> list[PassBy]:
+    """Passes in an envelope (RMS per window of ``dt`` s; see ``envelope``)."""
     # boundaries on a 0.1 s running RMS: a 4 ms window of noise scatters by about 7 %
     n_smooth = max(1, int(round(BOUNDARY_SMOOTH_S / dt)))
     slow = np.sqrt(np.convolve(env ** 2, np.ones(n_smooth) / n_smooth, mode="same"))

@@ -1,0 +1,40 @@
+# One parameter file for every trackvib node (the /** wildcard matches any node name and
+# namespace). Every parameter is declared with a description: `ros2 param describe`.
+/**:
+  ros__parameters:
+    station_id: station
+    queue_depth: 200          # keep above blocks/s x 0.1 s
+    reliable: false           # best-effort sensor-data QoS; true for lossless links
+
+/**/ingest:
+  ros__parameters:
+    expected_rate_hz: 0.0     # 0: the first block's rate, then a change is a fault
+    stamp_tolerance_s: 0.002
+    dead_after_s: 10.0
+
+/**/spectral:
+  ros__parameters:
+    segment_length: 4096
+    hop_s: 1.0
+    f_low_hz: 10.0
+    f_high_hz: 10000.0
+    filter_bank: true
+
+/**/corrugation:
+  ros__parameters:
+    speed_source: axles       # axles | topic | parameter
+    bogie_wheelbase_m: 2.5
+    threshold_db: 10.0
+    baseline_passes: 3
+    risk_warning: 0.5
+    risk_alarm: 0.75
+
+/**/twin:
+  ros__parameters:
+    track: metro-tangent-dtvi
+    refit: true
+
+/**/alerts:
+  ros__parameters:
+    clear_after: 3
+    repeat_s: 60.0

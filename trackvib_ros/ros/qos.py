@@ -1,0 +1,30 @@
+"""QoS profiles of the suite (REP 2003 style).
+
+Streams (blocks, spectra, band levels, observations): sensor-data QoS, best effort and
+keep last, by default; ``reliable=True`` for lossless links (the documented option).
+Model state and alerts: reliable and transient local, so late joiners get the latest.
+"""
+from __future__ import annotations
+
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
+
+def stream_qos(depth: int = 100, reliable: bool = False) -> QoSProfile:
+    """Keep-last ``depth`` (well above rate x 0.1 s: 0.1 s stalls happen)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def latched_qos(depth: int = 1) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def events_qos(depth: int = 200) -> QoSProfile:
+    """Reliable, volatile: pass-bys, reports and observations (few, must not be lost)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)

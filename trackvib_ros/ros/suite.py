@@ -1,0 +1,96 @@
+"""The whole suite in one process, and the console-script entry of each node.
+
+Jazzy idiom: rclpy.init(); try: spin; except KeyboardInterrupt / ExternalShutdownException;
+finally: destroy the nodes and rclpy.try_shutdown(). Parameters come from the usual
+``--ros-args --params-file FILE`` (one YAML file for every node, ``/**`` wildcard).
+"""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, \
+    SingleThreadedExecutor
+
+from .alerts import AlertsNode
+from .corrugation import CorrugationNode
+from .ingest import IngestNode
+from .params import ParameterError
+from .spectral import SpectralNode
+from .twin import TwinNode
+
+NODES = {"ingest": IngestNode, "spectral": SpectralNode, "corrugation": CorrugationNode,
+         "twin": TwinNode, "alerts": AlertsNode}
+EXECUTORS = ("single", "multi", "events")
+
+
+def make_executor(kind: str, context=None):
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    if kind == "multi":
+        return MultiThreadedExecutor(context=context)
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    raise ValueError(f"executor must be one of {EXECUTORS}, got {kind!r}")
+
+
+def make_suite(namespace: str, context=None, on_alert=None) -> list:
+    """All five nodes under ``namespace`` (e.g. /trackvib/km12)."""
+    nodes = []
+    try:
+        for name, cls in NODES.items():
+            kw = {"namespace": namespace, "context": context}
+            if cls is AlertsNode:
+                kw["on_alert"] = on_alert
+            nodes.append(cls(**kw))
+    except Exception:
+        for n in nodes:
+            n.destroy_node()
+        raise
+    return nodes
+
+
+def spin_nodes(nodes, executor) -> None:
+    for n in nodes:
+        executor.add_node(n)
+    executor.spin()
+
+
+def run_node(cls, args=None) -> int:
+    """Console-script body of one node."""
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = cls()
+        rclpy.spin(node)
+    except ParameterError as exc:
+        print(f"{cls.__name__}: invalid parameter: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def ingest_main() -> int:
+    return run_node(IngestNode)
+
+
+def spectral_main() -> int:
+    return run_node(SpectralNode)
+
+
+def corrugation_main() -> int:
+    return run_node(CorrugationNode)
+
+
+def twin_main() -> int:
+    return run_node(TwinNode)
+
+
+def alerts_main() -> int:
+    return run_node(AlertsNode)
