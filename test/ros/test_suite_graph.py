@@ -1,0 +1,97 @@
+"""The live suite on real rclpy: a simulated pass from another process becomes band
+levels, a corrugation report with the right wavelength, alerts and diagnostics."""
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy  # noqa: E402
+from trackvib_msgs.msg import Alert, BandLevels, CorrugationReport, PassBy  # noqa: E402
+
+from trackvib_ros.ros.suite import make_executor, make_suite  # noqa: E402
+from trackvib_ros.ros.twin import TwinNode  # noqa: E402
+
+HELPER = Path(__file__).parent / "helpers" / "publish_passes.py"
+NS = "/trackvib/test"
+
+
+def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None):
+    """Run the suite in this process against a publisher process; collect outputs."""
+    cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
+           "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
+    pfile = tmp_path / "params.yaml"
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["test", "--ros-args", "--params-file", str(pfile)])
+    got = {"bands": [], "reports": [], "passes": [], "alerts": [], "diag": []}
+    nodes = make_suite(NS, context=ctx)
+    probe = rclpy.create_node("probe", context=ctx)
+    rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    probe.create_subscription(BandLevels, f"{NS}/band_levels", got["bands"].append, rel)
+    probe.create_subscription(CorrugationReport, f"{NS}/corrugation", got["reports"].append, rel)
+    probe.create_subscription(PassBy, f"{NS}/passby", got["passes"].append, rel)
+    probe.create_subscription(Alert, f"{NS}/alerts", got["alerts"].append, latched)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, rel)
+    ex = make_executor("single", ctx)
+    for n in [*nodes, probe]:
+        ex.add_node(n)
+    proc = subprocess.Popen([sys.executable, str(HELPER), f"{NS}/accel", json.dumps(spec)],
+                            env=child_env)
+    try:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+            if proc.poll() is not None and (until is None or until(got)):
+                end = time.monotonic() + 1.5
+                while time.monotonic() < end:
+                    ex.spin_once(timeout_sec=0.05)
+                break
+    finally:
+        proc.wait(timeout=60)
+        ex.shutdown()
+        for n in [*nodes, probe]:
+            n.destroy_node()
+        ctx.try_shutdown()
+    return got, nodes
+
+
+SPEC = {"speed_kmh": 60, "fs": 25600, "duration_s": 12, "block": 2560,
+        "passes": [{"corrugation_wavelength_m": 0.0, "seed": 1},
+                   {"corrugation_wavelength_m": 0.0, "seed": 2},
+                   {"corrugation_wavelength_m": 1 / 60, "corrugation_amplitude_m_s2": 20.0,
+                    "seed": 3}]}
+
+
+@pytest.mark.slow
+def test_simulated_pass_gives_levels_report_alert_and_diagnostics(tmp_path, child_env):
+    got, nodes = run_suite(tmp_path, child_env, SPEC,
+                           until=lambda g: len(g["reports"]) >= 3)
+    assert len(got["passes"]) == 3
+    assert all(p.speed_m_s == pytest.approx(60 / 3.6, rel=0.02) for p in got["passes"])
+    rail_bands = [b for b in got["bands"] if b.channel_id == "rail_mid"]
+    assert rail_bands and {b.method for b in rail_bands} == {0, 1}
+    assert rail_bands[0].reference_value == 1e-6 and rail_bands[0].reference_unit == "m/s^2"
+    last = got["reports"][-1]
+    assert last.channel_id == "rail_mid" and last.pass_id == 3
+    assert last.peaks[0].wavelength_m == pytest.approx(1 / 60, rel=0.02)
+    assert last.risk >= 0.5 and last.verdict.startswith("corrugated")
+    kinds = {(a.kind, a.severity) for a in got["alerts"]}
+    assert ("corrugation_risk", Alert.SEVERITY_WARNING) in kinds or \
+        ("corrugation_risk", Alert.SEVERITY_ALARM) in kinds
+    corr = next(a for a in got["alerts"] if a.kind == "corrugation_risk")
+    assert corr.wavelength_m == pytest.approx(1 / 60, rel=0.02) and "km/h" in corr.reason
+    names = {s.name for d in got["diag"] for s in d.status}
+    assert "trackvib/test_station/filter_bank" in names
+    assert any(n.startswith("trackvib/test_station/sensor/") for n in names) or \
+        "trackvib/test_station/model_fit" in names
+    twin = next(n for n in nodes if isinstance(n, TwinNode))
+    assert twin.twin.fits == 3
+    kp = twin.twin.track.support.pad_stiffness_n_m
+    assert kp == pytest.approx(40.73e6, rel=0.05)    # the synthetic track's pads, refitted
