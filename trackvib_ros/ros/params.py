@@ -13,6 +13,7 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 
 
@@ -72,7 +73,10 @@ class ParamNode(Node):
         self._specs = {s.name: s for s in specs}
         self.p: dict[str, Any] = {}
         for s in specs:
-            value = self.declare_parameter(s.name, s.default, s.descriptor()).value
+            try:
+                value = self.declare_parameter(s.name, s.default, s.descriptor()).value
+            except ParameterException as exc:   # out of a descriptor range, wrong type
+                raise ParameterError(f"{s.name}: {exc}") from None
             if isinstance(s.default, float) and isinstance(value, int):
                 value = float(value)
             err = s.validate(value)

@@ -1,0 +1,50 @@
+"""Child process: a sensor_msgs/Imu stream at RATE Hz with a passing train's vibration.
+
+Usage: publish_imu.py TOPIC RATE SECONDS
+The z axis carries 9.81 m/s^2 of gravity plus a synthetic pass (rail-like signal).
+"""
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu
+
+from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.ros.conversions import ns_to_time
+
+
+def main():
+    topic, rate, seconds = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+    s = PassScenario(sample_rate_hz=rate, duration_s=seconds, first_axle_time_s=seconds / 2.5,
+                     corrugation_wavelength_m=0.0, tones_hz=(250.0,), tone_amplitude_m_s2=5.0,
+                     impact_frequencies_hz=(130.0,), seed=4)
+    rail, _ = rail_and_sleeper(s)
+    rclpy.init()
+    node = rclpy.create_node("imu_publisher")
+    try:
+        pub = node.create_publisher(Imu, topic, QoSProfile(depth=5000,
+                                                           reliability=ReliabilityPolicy.RELIABLE))
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        t0 = 1_700_000_000_000_000_000
+        start = time.monotonic()
+        for k, a in enumerate(rail):
+            m = Imu()
+            m.header.stamp = ns_to_time(t0 + round(k * 1e9 / rate))
+            m.header.frame_id = "imu"
+            m.linear_acceleration.z = 9.81 + float(a)
+            pub.publish(m)
+            if k % 100 == 99:         # in real time, as an IMU driver publishes
+                time.sleep(max(0.0, start + (k + 1) / rate - time.monotonic()))
+        time.sleep(2.0)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

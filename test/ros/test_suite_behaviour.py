@@ -1,0 +1,143 @@
+"""Suite behaviour on real rclpy: Imu input, faults, parameters, repeatability."""
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from rcl_interfaces.msg import Parameter as ParamMsg, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from trackvib_msgs.msg import Alert, BandLevels, PassBy  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_suite_graph import NS, SPEC, run_suite  # noqa: E402
+from trackvib_ros.ros.corrugation import CorrugationNode  # noqa: E402
+from trackvib_ros.ros.suite import make_executor, make_suite  # noqa: E402
+
+HELPERS = Path(__file__).parent / "helpers"
+
+
+@pytest.mark.slow
+def test_injected_faults_raise_sensor_alerts_and_healthy_channels_keep_flowing(tmp_path,
+                                                                              child_env):
+    spec = {**SPEC, "passes": SPEC["passes"][:2],
+            # in the quiet stretches: before the first train, after the second
+            "faults": {"gap_block": 10, "nan_block": 20, "wrong_rate_block": 30,
+                       "flat_sleeper_from": 215}}
+    got, nodes = run_suite(tmp_path, child_env, spec, until=lambda g: len(g["passes"]) >= 2)
+    faults = {(a.source, a.condition) for a in got["alerts"]
+              if a.kind == "sensor_fault" and a.severity > 0}
+    assert ("test_station", "sequence_gap") in faults
+    assert ("sleeper", "nan") in faults
+    assert ("test_station", "rate_mismatch") in faults
+    assert ("sleeper", "flat_line") in faults or ("sleeper", "dead_channel") in faults
+    # the rail kept flowing: both passes analysed, rail band levels after the sleeper died
+    assert len(got["passes"]) == 2
+    late = [b for b in got["bands"] if b.channel_id == "rail_mid"
+            and b.header.stamp.sec >= got["passes"][1].end.sec]
+    assert late
+    sensor_diag = [s for d in got["diag"] for s in d.status
+                   if s.name == "trackvib/test_station/sensor/sleeper"]
+    assert sensor_diag and max(ord(s.level) for s in sensor_diag) >= 1
+
+
+@pytest.mark.slow
+def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
+    cfg = {"reliable": True, "queue_depth": 5000, "station_id": "imu_station",
+           "imu_topics": ["/imu/data"], "imu_block_samples": 200, "imu_location": "rail_foot",
+           "f_high_hz": 630.0, "hop_s": 1.0, "baseline_passes": 0}
+    pfile = tmp_path / "params.yaml"
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t", "--ros-args", "--params-file", str(pfile)])
+    nodes = make_suite(NS, context=ctx)
+    probe = rclpy.create_node("probe", context=ctx)
+    bands, passes = [], []
+    rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    probe.create_subscription(BandLevels, f"{NS}/band_levels", bands.append, rel)
+    probe.create_subscription(PassBy, f"{NS}/passby", passes.append, rel)
+    ex = make_executor("single", ctx)
+    for n in [*nodes, probe]:
+        ex.add_node(n)
+    proc = subprocess.Popen([sys.executable, str(HELPERS / "publish_imu.py"), "/imu/data",
+                             "2000", "12"], env=child_env)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and not (proc.poll() is not None and passes):
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        proc.wait(timeout=60)
+        ex.shutdown()
+        ingest = nodes[0]
+        blocks_out = ingest.blocks_out
+        for n in [*nodes, probe]:
+            n.destroy_node()
+        ctx.try_shutdown()
+    assert blocks_out == 12 * 2000 // 200
+    assert bands and bands[0].channel_id == "imu_data"
+    assert len(passes) == 1
+    loudest = max((b for b in bands if b.method == b.METHOD_PSD_INTEGRATION),
+                  key=lambda b: b.overall_level_db)          # during the pass
+    lv = list(loudest.levels_db)
+    mids = list(loudest.mid_frequencies_hz)
+    assert min(mids, key=lambda f: abs(f - 250)) == mids[int(np.nanargmax(lv))]   # the 250 Hz tone
+
+
+def test_invalid_parameters_are_refused_at_start_up_naming_them(tmp_path, child_env):
+    pfile = tmp_path / "bad.yaml"
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": {"bogie_wheelbase_m": -1.0}}}))
+    out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
+                          str(pfile)], capture_output=True, text=True, timeout=60, env=child_env)
+    assert out.returncode == 2 and "bogie_wheelbase_m" in out.stderr
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": {"track": "no-such-track"}}}))
+    out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
+                          str(pfile)], capture_output=True, text=True, timeout=60, env=child_env)
+    assert out.returncode == 2 and "track" in out.stderr
+
+
+def test_invalid_parameters_are_refused_at_run_time_and_old_value_kept():
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t"])
+    node = CorrugationNode(namespace=NS, context=ctx)
+    client_node = rclpy.create_node("client", context=ctx)
+    ex = make_executor("single", ctx)
+    ex.add_node(node)
+    ex.add_node(client_node)
+    try:
+        cli = client_node.create_client(SetParameters, f"{NS}/corrugation/set_parameters")
+        assert cli.wait_for_service(timeout_sec=10)
+
+        def set_param(name, value):
+            v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+            fut = cli.call_async(SetParameters.Request(parameters=[ParamMsg(name=name, value=v)]))
+            ex.spin_until_future_complete(fut, timeout_sec=10)
+            return fut.result().results[0]
+
+        r = set_param("bogie_wheelbase_m", 0.1)
+        assert not r.successful and "bogie_wheelbase_m" in r.reason
+        assert node.p["bogie_wheelbase_m"] == 2.5
+        r = set_param("risk_warning", 0.9)
+        assert not r.successful and "risk_warning" in r.reason
+        r = set_param("bogie_wheelbase_m", 2.2)
+        assert r.successful and node.p["bogie_wheelbase_m"] == 2.2
+        assert node.get_parameter("bogie_wheelbase_m").value == 2.2
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        client_node.destroy_node()
+        ctx.try_shutdown()
+
+
+@pytest.mark.slow
+def test_same_input_twice_gives_identical_alerts(tmp_path, child_env):
+    lists = []
+    for _ in range(2):
+        got, _ = run_suite(tmp_path, child_env, SPEC, until=lambda g: len(g["reports"]) >= 3)
+        lists.append([(a.kind, a.severity, a.source, a.condition, a.pass_id,
+                       round(a.value, 6), a.reason) for a in got["alerts"]])
+    assert lists[0] and lists[0] == lists[1]
