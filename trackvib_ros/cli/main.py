@@ -17,6 +17,7 @@ VERBS = {
     "spectrum": "trackvib_ros.cli.spectrum",
     "model": "trackvib_ros.cli.model",
     "run": "trackvib_ros.cli.run",
+    "demo": "trackvib_ros.cli.demo",
     "msgs": "trackvib_ros.cli.msgs",
 }
 
