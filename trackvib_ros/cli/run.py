@@ -17,33 +17,13 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from ..ros.suite import make_suite, run_process
 
-    from ..ros.params import ParameterError
-    from ..ros.suite import make_executor, make_suite, spin_nodes
+    def show(alert, station):
+        print(f"[{station}] {alert.kind} sev {alert.severity} {alert.source}: {alert.reason}",
+              flush=True)
 
     ros_args = ["--ros-args"] + (["--params-file", args.params] if args.params else []) + \
         list(args.ros_args)
-    rclpy.init(args=[sys.argv[0], *ros_args])
-    nodes = []
-    executor = None
-    try:
-        def show(alert, station):
-            print(f"[{station}] {alert.kind} sev {alert.severity} {alert.source}: {alert.reason}",
-                  flush=True)
-        nodes = make_suite(args.namespace, on_alert=show)
-        executor = make_executor(args.executor)
-        spin_nodes(nodes, executor)
-    except ParameterError as exc:
-        print(f"trackvib run: invalid parameter: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if executor is not None:
-            executor.shutdown()
-        for n in nodes:
-            n.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_process(lambda: make_suite(args.namespace, on_alert=show), "trackvib run",
+                       [sys.argv[0], *ros_args], args.executor)

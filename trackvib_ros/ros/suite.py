@@ -51,29 +51,36 @@ def make_suite(namespace: str, context=None, on_alert=None) -> list:
     return nodes
 
 
-def spin_nodes(nodes, executor) -> None:
-    for n in nodes:
-        executor.add_node(n)
-    executor.spin()
+def run_process(build, label: str, args: list[str], executor_kind: str = "single") -> int:
+    """Init, build the nodes, spin, and shut down as Jazzy wants; 2 on a bad parameter.
 
-
-def run_node(cls, args=None) -> int:
-    """Console-script body of one node."""
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = None
+    ``build()`` returns the nodes; ``label`` prefixes the error message.
+    """
+    rclpy.init(args=args)
+    nodes, executor = [], None
     try:
-        node = cls()
-        rclpy.spin(node)
+        nodes = build()
+        executor = make_executor(executor_kind)
+        for n in nodes:
+            executor.add_node(n)
+        executor.spin()
     except ParameterError as exc:
-        print(f"{cls.__name__}: invalid parameter: {exc}", file=sys.stderr)
+        print(f"{label}: invalid parameter: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
+        for n in nodes:
+            n.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def run_node(cls, args=None) -> int:
+    """Console-script body of one node."""
+    return run_process(lambda: [cls()], cls.__name__, args if args is not None else sys.argv)
 
 
 def ingest_main() -> int:

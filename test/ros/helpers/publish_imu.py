@@ -7,8 +7,8 @@ import sys
 import time
 
 import numpy as np
-import rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from child_publisher import publish_all
 from sensor_msgs.msg import Imu
 
 from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
@@ -21,29 +21,24 @@ def main():
                      corrugation_wavelength_m=0.0, tones_hz=(250.0,), tone_amplitude_m_s2=5.0,
                      impact_frequencies_hz=(130.0,), seed=4)
     rail, _ = rail_and_sleeper(s)
-    rclpy.init()
-    node = rclpy.create_node("imu_publisher")
-    try:
-        pub = node.create_publisher(Imu, topic, QoSProfile(depth=5000,
-                                                           reliability=ReliabilityPolicy.RELIABLE))
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.5)
-        t0 = 1_700_000_000_000_000_000
-        start = time.monotonic()
+    t0 = 1_700_000_000_000_000_000
+
+    def messages():
         for k, a in enumerate(rail):
             m = Imu()
             m.header.stamp = ns_to_time(t0 + round(k * 1e9 / rate))
             m.header.frame_id = "imu"
             m.linear_acceleration.z = 9.81 + float(a)
-            pub.publish(m)
-            if k % 100 == 99:         # in real time, as an IMU driver publishes
-                time.sleep(max(0.0, start + (k + 1) / rate - time.monotonic()))
-        time.sleep(2.0)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+            yield m
+
+    start = [None]
+
+    def real_time(k):             # in real time, as an IMU driver publishes
+        start[0] = start[0] or time.monotonic()
+        if k % 100 == 99:
+            time.sleep(max(0.0, start[0] + (k + 1) / rate - time.monotonic()))
+
+    publish_all("imu_publisher", Imu, topic, messages(), depth=5000, pause=real_time)
 
 
 if __name__ == "__main__":

@@ -11,8 +11,8 @@ import sys
 import time
 
 import numpy as np
-import rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from child_publisher import publish_all
 
 from trackvib_msgs.msg import AccelerationBlock
 from trackvib_ros.core.blocks import Block, Channel, Location
@@ -50,22 +50,9 @@ def blocks(spec):
 
 def main():
     topic, spec = sys.argv[1], json.loads(sys.argv[2])
-    rclpy.init()
-    node = rclpy.create_node("pass_publisher")
-    try:
-        pub = node.create_publisher(AccelerationBlock, topic,
-                                    QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.5)
-        for b in blocks(spec):
-            pub.publish(block_to_msg(b))
-            time.sleep(spec.get("pause_s", 0.003))
-        time.sleep(2.0)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    pause = spec.get("pause_s", 0.003)
+    publish_all("pass_publisher", AccelerationBlock, topic, (block_to_msg(b) for b in blocks(spec)),
+                pause=lambda k: time.sleep(pause))
 
 
 if __name__ == "__main__":
