@@ -14,7 +14,7 @@ import platform
 import time
 from pathlib import Path
 
-BENCHES = ["conversion", "spectral", "track"]
+BENCHES = ["conversion", "spectral", "track", "analytics"]
 RESULTS = Path(__file__).parent / "results"
 
 

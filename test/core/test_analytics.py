@@ -101,7 +101,7 @@ def test_risk_is_explainable_and_rises_with_corrugation():
         a = passing_analysis(psd, df, p.speed_m_s, averages=k, resonances=RES)
         risks[name] = corrugation_risk(a, base, RES)
     assert risks["corrugated"].corrugated and not risks["clean"].corrugated
-    assert set(risks["corrugated"].terms) == {"band_excess", "tonality", "coincidence"}
+    assert set(risks["corrugated"].terms) == {"tonal_excess", "tonality", "coincidence"}
     assert risks["corrugated"].terms["coincidence"] == 1.0
     assert risks["corrugated"].band_hz == pytest.approx(1000.0, rel=0.01)
 

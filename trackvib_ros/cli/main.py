@@ -18,6 +18,7 @@ VERBS = {
     "model": "trackvib_ros.cli.model",
     "run": "trackvib_ros.cli.run",
     "demo": "trackvib_ros.cli.demo",
+    "corrugation": "trackvib_ros.cli.corrugation",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

@@ -12,12 +12,17 @@ by least squares. beta = 0: the frequency is fixed (a resonance that can grow
 corrugation); beta = 1: the wavelength is fixed (an irregularity already on the rail or
 wheel). The verdict needs the 95 % interval of beta within a margin of 0 or of 1.
 
-Corrugation risk (explainable, 0-1): the mean of logistic terms, each reported:
-  band_excess   level excess (dB) over the learnt baseline in the 1/3-octave bands that hold
-                the model's pinned-pinned and P2 frequencies, or of the strongest tonal peak;
-  tonality      SNR (dB) of the strongest peak in the corrugation range;
-  coincidence   1 when that peak lies within ``tolerance`` of a model resonance, else 0;
+Corrugation risk (explainable, 0-1): the weighted mean of terms, each reported:
+  tonal_excess  (weight 2) the strongest tonal peak's own power (floor removed) over the
+                baseline level of the 1/3-octave band that holds it, logistic around 8 dB
+                (width 1.5 dB): a tone growing out of the normal level of its band;
+  tonality      SNR (dB) of that peak over the local floor, logistic around 15 dB;
+  coincidence   1 when that peak lies within ``tolerance`` of a model resonance, else 0
+                (left out when no model resonances are given);
   fixing        the frequency-fixing verdict's confidence when it is "fixed_frequency".
+The 8 dB midpoint and the use of the peak's own power (not the whole band level) were
+chosen on the Soochow measurements, whose normal sections show broadband rises of 7-11 dB
+without a tone (so a band-level term alone flagged them).
 """
 from __future__ import annotations
 
@@ -33,6 +38,8 @@ from .levels import level_db
 from .peaks import Peak, find_peaks
 
 EN13231_BANDS_M = ((0.010, 0.030), (0.030, 0.100), (0.100, 0.300), (0.300, 1.000))
+TONAL_EXCESS_MID_DB = 8.0
+WEIGHTS = {"tonal_excess": 2.0, "tonality": 1.0, "coincidence": 1.0, "fixing": 1.0}
 
 
 @dataclass(frozen=True)
@@ -133,32 +140,38 @@ def frequency_fixing(speeds_m_s, frequencies_hz, min_speed_ratio: float = 1.2,
 
 @dataclass
 class Baseline:
-    """Normal 1/3-octave levels (dB re 1e-6 m/s^2) learnt from known-good passes."""
+    """Normal 1/3-octave levels (dB re 1e-6 m/s^2) learnt from known-good passes.
+
+    Bands a pass could not resolve (NaN) are left out of that band's mean, never counted
+    as 0 dB.
+    """
 
     mid_hz: np.ndarray | None = None
     sum_db: np.ndarray | None = None
-    sum_sq_db: np.ndarray | None = None
+    count: np.ndarray | None = None
     passes: int = 0
 
     def learn(self, mid_hz: np.ndarray, levels_db: np.ndarray) -> None:
-        levels = np.where(np.isfinite(levels_db), levels_db, np.nan)
+        levels = np.asarray(levels_db, dtype=float)
         if self.mid_hz is None:
             self.mid_hz = np.asarray(mid_hz, dtype=float)
             self.sum_db = np.zeros_like(self.mid_hz)
-            self.sum_sq_db = np.zeros_like(self.mid_hz)
+            self.count = np.zeros(self.mid_hz.size, dtype=int)
         if len(mid_hz) != len(self.mid_hz) or not np.allclose(mid_hz, self.mid_hz):
             raise InputError("baseline passes must share their 1/3-octave bands")
-        self.sum_db += np.nan_to_num(levels)
-        self.sum_sq_db += np.nan_to_num(levels) ** 2
+        ok = np.isfinite(levels)
+        self.sum_db[ok] += levels[ok]
+        self.count[ok] += 1
         self.passes += 1
 
     def mean_db(self) -> np.ndarray:
         if not self.passes:
             raise InputError("no baseline pass learnt yet")
-        return self.sum_db / self.passes
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.count > 0, self.sum_db / np.maximum(self.count, 1), np.nan)
 
     def level_at(self, f_hz: float) -> tuple[float, float]:
-        """(baseline level dB, band mid Hz) of the band that holds ``f_hz``."""
+        """(baseline level dB, band mid Hz) of the band that holds ``f_hz`` (NaN: no data)."""
         i = int(np.argmin(np.abs(np.log(self.mid_hz / f_hz))))
         return float(self.mean_db()[i]), float(self.mid_hz[i])
 
@@ -187,25 +200,39 @@ def corrugation_risk(analysis: PassAnalysis, baseline: Baseline | None = None,
     cands = [p for p in analysis.peaks if lo <= p.frequency_hz <= hi]
     top = max(cands, key=lambda p: p.snr_db, default=None)
     terms = {}
-    mids, levels = analysis.third_octave_mid_hz, analysis.third_octave_db
-    probe = [top.frequency_hz] if top else []
-    for name in ("pinned_pinned", "p2"):
-        if resonances and name in resonances:
-            probe.append(resonances[name])
-    excess, band_hz = 0.0, math.nan
-    if baseline is not None and baseline.passes and probe:
-        for f in probe:
-            base, mid = baseline.level_at(f)
-            i = int(np.argmin(np.abs(np.log(mids / f))))
-            if np.isfinite(levels[i]) and levels[i] - base > excess:
-                excess, band_hz = float(levels[i] - base), mid
-        terms["band_excess"] = _logistic(excess, 6.0, 1.5)
+    band_hz = top.frequency_hz if top else math.nan
+    if baseline is not None and baseline.passes:
+        excess = 0.0
+        if top:
+            base, band_hz = baseline.level_at(top.frequency_hz)
+            if math.isfinite(base):
+                excess = top.level_db - base
+        terms["tonal_excess"] = _logistic(excess, TONAL_EXCESS_MID_DB, 1.5)
     terms["tonality"] = _logistic(top.snr_db if top else 0.0, 15.0, 3.0)
-    terms["coincidence"] = 1.0 if top and top.nearest_resonance else 0.0
+    if resonances:          # without a model the coincidence is unknown, not absent
+        terms["coincidence"] = 1.0 if top and top.nearest_resonance else 0.0
     if fixing is not None and fixing.mechanism != "unknown":
         terms["fixing"] = fixing.confidence if fixing.mechanism == "fixed_frequency" else 0.0
-    weights = {"band_excess": 2.0, "tonality": 1.0, "coincidence": 1.0, "fixing": 1.0}
-    value = sum(weights[k] * v for k, v in terms.items()) / sum(weights[k] for k in terms)
-    driver = max(terms, key=lambda k: weights[k] * terms[k])
-    return Risk(float(value), terms, driver, band_hz if math.isfinite(band_hz) else (
-        top.frequency_hz if top else math.nan))
+    value = sum(WEIGHTS[k] * v for k, v in terms.items()) / sum(WEIGHTS[k] for k in terms)
+    driver = max(terms, key=lambda k: WEIGHTS[k] * terms[k])
+    return Risk(float(value), terms, driver, band_hz)
+
+
+def analyse_record(samples, sample_rate_hz: float, speed_m_s: float,
+                   segment_length: int | None = None, resonances: dict | None = None,
+                   **kwargs) -> PassAnalysis:
+    """passing_analysis of a whole 1-D record (m/s^2): Welch PSD with at least 6 segments
+    (50 % overlap) of a power-of-two length, then peaks, wavelengths and bands."""
+    from .spectra import StreamingWelch, WelchConfig, check_finite
+    x = check_finite(np.asarray(samples)).ravel()
+    if segment_length is None:
+        segment_length = 64
+        while segment_length * 2 * 3.5 <= x.size and segment_length < 65536:
+            segment_length *= 2
+    cfg = WelchConfig(sample_rate_hz=sample_rate_hz, segment_length=segment_length)
+    if x.size < segment_length:
+        raise InputError(f"{x.size} samples; need at least {segment_length}")
+    est = StreamingWelch(cfg, 1)
+    est.feed(x[np.newaxis])
+    return passing_analysis(est.psd()[0], cfg.resolution_hz, speed_m_s,
+                            averages=est.effective_averages, resonances=resonances, **kwargs)

@@ -1,0 +1,86 @@
+"""``trackvib corrugation FILE... --fs HZ --speed-kmh V [--baseline FILE...] [--json]``.
+
+Per file and channel: dominant peaks with wavelengths, EN 13231 band RMS, the corrugation
+risk in [0, 1] with its terms, and a verdict (``corrugated`` when risk >= 0.5). Baseline
+files (known-normal sections) set the normal 1/3-octave levels.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+from ..core.corrugation import Baseline, analyse_record, corrugation_risk
+from ..io.arrays import load_columns
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("corrugation", help="corrugation analysis of CSV/NPY recordings")
+    p.add_argument("files", nargs="+")
+    p.add_argument("--fs", type=float, required=True, help="sample rate, Hz")
+    sp = p.add_mutually_exclusive_group(required=True)
+    sp.add_argument("--speed-kmh", type=float, help="train speed, km/h")
+    sp.add_argument("--speed-column", help="column holding the speed in km/h")
+    p.add_argument("--columns", help="comma-separated columns to analyse (default: all others)")
+    p.add_argument("--baseline", nargs="*", default=[], help="known-normal recordings")
+    p.add_argument("--preset", help="track preset whose resonances are matched")
+    p.add_argument("--segment", type=int, help="Welch segment length, samples")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def _channels(path, args):
+    x, names = load_columns(path)
+    if args.speed_column:
+        if args.speed_column not in names:
+            raise ValueError(f"{path}: no column {args.speed_column!r}; columns: {names}")
+        v = float(x[names.index(args.speed_column)].mean()) / 3.6
+    else:
+        v = args.speed_kmh / 3.6
+    wanted = args.columns.split(",") if args.columns else \
+        [n for n in names if n != args.speed_column]
+    for n in wanted:
+        if n not in names:
+            raise ValueError(f"{path}: no column {n!r}; columns: {names}")
+        yield n, x[names.index(n)], v
+
+
+def _r(v, nd=3):
+    return None if v is None or not math.isfinite(v) else round(float(v), nd)
+
+
+def run(args) -> int:
+    resonances = None
+    if args.preset:
+        from ..core.track.presets import preset
+        from ..core.twin import Twin
+        resonances = Twin(preset(args.preset)).resonances
+    baseline = Baseline()
+    for path in args.baseline:
+        for _, x, v in _channels(path, args):
+            a = analyse_record(x, args.fs, v, args.segment)
+            baseline.learn(a.third_octave_mid_hz, a.third_octave_db)
+    out = []
+    for path in args.files:
+        for name, x, v in _channels(path, args):
+            a = analyse_record(x, args.fs, v, args.segment, resonances)
+            risk = corrugation_risk(a, baseline if baseline.passes else None, resonances)
+            out.append({
+                "file": path, "channel": name, "speed_m_s": _r(v),
+                "peaks": [{"frequency_hz": _r(p.frequency_hz, 2), "wavelength_m": _r(p.wavelength_m, 5),
+                           "level_db_re_1e-6_m_s2": _r(p.level_db, 2), "snr_db": _r(p.snr_db, 1),
+                           "polygon_order": _r(p.polygon_order, 2),
+                           "nearest_resonance": p.nearest_resonance} for p in a.peaks],
+                "wavelength_bands": [{"lower_m": lo, "upper_m": hi, "rms_m_s2": _r(r, 5)}
+                                     for lo, hi, r in zip(a.band_lower_m, a.band_upper_m,
+                                                          a.band_rms_m_s2)],
+                "risk": _r(risk.value), "risk_terms": {k: _r(t) for k, t in risk.terms.items()},
+                "verdict": "corrugated" if risk.corrugated else "normal"})
+    if args.json:
+        print(json.dumps({"baseline_records": baseline.passes, "results": out}, indent=2))
+    else:
+        for r in out:
+            top = r["peaks"][0] if r["peaks"] else None
+            peak = (f"{top['frequency_hz']} Hz / {top['wavelength_m'] * 1e3:.1f} mm, snr "
+                    f"{top['snr_db']} dB" if top else "no peak")
+            print(f"{r['file']} [{r['channel']}]: {r['verdict']:10s} risk {r['risk']:.2f}  {peak}")
+    return 1 if any(r["verdict"] == "corrugated" for r in out) else 0
