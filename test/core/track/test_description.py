@@ -88,3 +88,11 @@ def test_cli_bounds_and_resonances_json():
     assert len(json.loads(out.stdout)["decay_rate_db_m"]) == 5
     out = cli("bounds", "--preset", "crts2-slab", "--set", "support.spacing_m=0")
     assert out.returncode == 2 and "support.spacing_m" in out.stderr
+
+
+@pytest.mark.parametrize("what", ["receptance", "dispersion", "decay"])
+def test_cli_plots_are_png_files(tmp_path, what):
+    png = tmp_path / f"{what}.png"
+    out = cli(what, "--preset", "crts2-slab", "--points", "40", "--plot", str(png))
+    assert out.returncode == 0, out.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
