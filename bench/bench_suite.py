@@ -1,0 +1,130 @@
+"""The whole suite across processes at N channels x fs, in real time.
+
+This process publishes 0.1 s blocks of synthetic passes (half rail, half sleeper channels)
+at their real rate on the default (best-effort) stream QoS; the suite runs in another
+process (`trackvib run`). Measured: blocks lost on the way through ingest (counted by
+sequence number on the suite's `blocks` output), the suite process's CPU (cores, from
+/proc), and the latency from the block that completes a pass (its end + merge gap) to
+the corrugation report. Baseline in the same run: the offered load (blocks/s and samples/s).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .harness import Row
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def run_config(n_ch: int, fs: float, seconds: float) -> dict:
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from trackvib_msgs.msg import AccelerationBlock, CorrugationReport
+    from trackvib_ros.core.blocks import Block, Channel, Location
+    from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+    from trackvib_ros.io.messages import stamp_to_ns
+    from trackvib_ros.ros.conversions import block_to_msg
+    from trackvib_ros.ros.qos import events_qos, stream_qos
+
+    ns = f"/trackvib/bench{n_ch}"
+    s = PassScenario(sample_rate_hz=fs, duration_s=10.0, first_axle_time_s=3.0,
+                     corrugation_wavelength_m=0.0333, seed=1)
+    rail, sleeper = rail_and_sleeper(s)
+    pattern = np.vstack([rail if k % 2 == 0 else sleeper for k in range(n_ch)]).astype(np.float32)
+    chans = tuple(Channel(f"c{k}", Location.RAIL_FOOT if k % 2 == 0 else Location.SLEEPER)
+                  for k in range(n_ch))
+    n_blk = int(fs * 0.1)
+    params = Path(tempfile.mkdtemp()) / "bench.yaml"
+    params.write_text(json.dumps({"/**": {"ros__parameters": {"station_id": "bench",
+                                                             "baseline_passes": 1}}}))
+    env = dict(os.environ)
+    suite = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
+                              str(params), "--namespace", ns], env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("bench_source", context=ctx)
+    seqs, reports, published = [], [], {}
+    pub = node.create_publisher(AccelerationBlock, f"{ns}/accel", stream_qos(200))
+    node.create_subscription(AccelerationBlock, f"{ns}/blocks",
+                             lambda m: seqs.append(m.sequence), stream_qos(200))
+    node.create_subscription(CorrugationReport, f"{ns}/corrugation",
+                             lambda m: reports.append((time.monotonic(), stamp_to_ns(m.header.stamp))),
+                             events_qos())
+    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        t_end = time.monotonic() + 30
+        while pub.get_subscription_count() < 3 and time.monotonic() < t_end:
+            ex.spin_once(timeout_sec=0.1)
+        time.sleep(1.0)
+        cpu0, wall0 = _cpu_s(suite.pid), time.monotonic()
+        n_blocks = int(seconds / 0.1)
+        start = time.monotonic()
+        for k in range(n_blocks):
+            i = (k * n_blk) % pattern.shape[1]
+            stamp = 1_700_000_000_000_000_000 + round(k * n_blk * 1e9 / fs)
+            b = Block("bench", k, stamp, fs, chans, pattern[:, i:i + n_blk])
+            pub.publish(block_to_msg(b))
+            published[stamp + round(n_blk * 1e9 / fs)] = time.monotonic()
+            while time.monotonic() < start + (k + 1) * 0.1:
+                ex.spin_once(timeout_sec=max(0.0, start + (k + 1) * 0.1 - time.monotonic()))
+        cpu1, wall1 = _cpu_s(suite.pid), time.monotonic()
+        drain = time.monotonic() + 3.0
+        while time.monotonic() < drain:
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        suite.send_signal(2)
+        try:
+            suite.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            suite.kill()
+    ends = np.array(sorted(published))
+    lat = []
+    for wall, end_ns in reports:
+        trigger = end_ns + int(2.5e9)          # merge gap 2 s + detection interval 0.5 s
+        j = np.searchsorted(ends, trigger)
+        if j < ends.size:
+            lat.append(wall - published[int(ends[j])])
+    got = len(set(seqs))
+    return {"channels": n_ch, "fs": fs, "seconds": seconds, "published": n_blocks,
+            "received": got, "lost": n_blocks - got, "cores": (cpu1 - cpu0) / (wall1 - wall0),
+            "latency_median_s": float(np.median(lat)) if lat else float("nan"),
+            "latency_p99_s": float(np.percentile(lat, 99)) if lat else float("nan"),
+            "reports": len(reports)}
+
+
+def run(quick: bool) -> list[Row]:
+    configs = [(32, 25600.0)] if quick else [(8, 25600.0), (16, 25600.0), (32, 25600.0),
+                                             (64, 25600.0), (16, 51200.0), (32, 51200.0),
+                                             (64, 51200.0)]
+    seconds = 12.0 if quick else float(os.environ.get("TRACKVIB_BENCH_SUITE_S", "60"))
+    rows = []
+    for n_ch, fs in configs:
+        r = run_config(n_ch, fs, seconds)
+        case = f"suite {n_ch} ch x {fs / 1000:g} kHz, {seconds:g} s"
+        rows.append(Row("suite", case + ": blocks lost", r["lost"], "blocks",
+                        "blocks offered", r["published"]))
+        rows.append(Row("suite", case + ": CPU", r["cores"], "cores", "offered Msamples/s",
+                        n_ch * fs / 1e6))
+        rows.append(Row("suite", case + ": pass-end to report, median / p99",
+                        r["latency_median_s"], "s", "p99", r["latency_p99_s"],
+                        note=f"{r['reports']} reports"))
+    return rows
