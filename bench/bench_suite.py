@@ -5,7 +5,8 @@ at their real rate on the default (best-effort) stream QoS; the suite runs in an
 process (`trackvib run`). Measured: blocks lost on the way through ingest (counted by
 sequence number on the suite's `blocks` output), the suite process's CPU (cores, from
 /proc), and the latency from the block that completes a pass (its end + merge gap) to
-the corrugation report. Baseline in the same run: the offered load (blocks/s and samples/s).
+the corrugation report (detection runs every 0.5 s of data, so up to 0.5 s of it is by
+design). Baseline in the same run: the offered load (blocks and samples/s).
 """
 from __future__ import annotations
 
@@ -31,7 +32,6 @@ def _cpu_s(pid: int) -> float:
 
 def run_config(n_ch: int, fs: float, seconds: float) -> dict:
     import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from trackvib_msgs.msg import AccelerationBlock, CorrugationReport
     from trackvib_ros.core.blocks import Block, Channel, Location
@@ -47,7 +47,13 @@ def run_config(n_ch: int, fs: float, seconds: float) -> dict:
     pattern = np.vstack([rail if k % 2 == 0 else sleeper for k in range(n_ch)]).astype(np.float32)
     chans = tuple(Channel(f"c{k}", Location.RAIL_FOOT if k % 2 == 0 else Location.SLEEPER)
                   for k in range(n_ch))
-    n_blk = int(fs * 0.1)
+    # 0.1 s blocks, shorter where a message would pass 256 KB: Fast DDS's shared-memory
+    # segment is 512 KB by default and larger best-effort messages go fragmented over UDP
+    # (measured here: 655 KB blocks lost 40-60 % at 10 blocks/s)
+    block_s = 0.1
+    while n_ch * fs * block_s * 4 > 256 * 1024:
+        block_s /= 2
+    n_blk = int(round(fs * block_s))
     params = Path(tempfile.mkdtemp()) / "bench.yaml"
     params.write_text(json.dumps({"/**": {"ros__parameters": {"station_id": "bench",
                                                              "baseline_passes": 1}}}))
@@ -73,7 +79,7 @@ def run_config(n_ch: int, fs: float, seconds: float) -> dict:
             ex.spin_once(timeout_sec=0.1)
         time.sleep(1.0)
         cpu0, wall0 = _cpu_s(suite.pid), time.monotonic()
-        n_blocks = int(seconds / 0.1)
+        n_blocks = int(round(seconds / block_s))
         start = time.monotonic()
         for k in range(n_blocks):
             i = (k * n_blk) % pattern.shape[1]
@@ -81,8 +87,8 @@ def run_config(n_ch: int, fs: float, seconds: float) -> dict:
             b = Block("bench", k, stamp, fs, chans, pattern[:, i:i + n_blk])
             pub.publish(block_to_msg(b))
             published[stamp + round(n_blk * 1e9 / fs)] = time.monotonic()
-            while time.monotonic() < start + (k + 1) * 0.1:
-                ex.spin_once(timeout_sec=max(0.0, start + (k + 1) * 0.1 - time.monotonic()))
+            while time.monotonic() < start + (k + 1) * block_s:
+                ex.spin_once(timeout_sec=max(0.0, start + (k + 1) * block_s - time.monotonic()))
         cpu1, wall1 = _cpu_s(suite.pid), time.monotonic()
         drain = time.monotonic() + 3.0
         while time.monotonic() < drain:
@@ -99,12 +105,13 @@ def run_config(n_ch: int, fs: float, seconds: float) -> dict:
     ends = np.array(sorted(published))
     lat = []
     for wall, end_ns in reports:
-        trigger = end_ns + int(2.5e9)          # merge gap 2 s + detection interval 0.5 s
+        trigger = end_ns + int(2.0e9)   # a pass is known complete after the 2 s merge gap
         j = np.searchsorted(ends, trigger)
         if j < ends.size:
             lat.append(wall - published[int(ends[j])])
     got = len(set(seqs))
     return {"channels": n_ch, "fs": fs, "seconds": seconds, "published": n_blocks,
+            "block_s": block_s,
             "received": got, "lost": n_blocks - got, "cores": (cpu1 - cpu0) / (wall1 - wall0),
             "latency_median_s": float(np.median(lat)) if lat else float("nan"),
             "latency_p99_s": float(np.percentile(lat, 99)) if lat else float("nan"),
@@ -112,14 +119,16 @@ def run_config(n_ch: int, fs: float, seconds: float) -> dict:
 
 
 def run(quick: bool) -> list[Row]:
-    configs = [(32, 25600.0)] if quick else [(8, 25600.0), (16, 25600.0), (32, 25600.0),
-                                             (64, 25600.0), (16, 51200.0), (32, 51200.0),
-                                             (64, 51200.0)]
+    configs = [(32, 25600.0)] if quick else [
+        tuple(map(float, c.split("@"))) for c in os.environ.get(
+            "TRACKVIB_BENCH_SUITE", "8@25600,16@25600,32@25600,64@25600,16@51200,32@51200,"
+            "64@51200").split(",")]
     seconds = 12.0 if quick else float(os.environ.get("TRACKVIB_BENCH_SUITE_S", "60"))
     rows = []
     for n_ch, fs in configs:
+        n_ch = int(n_ch)
         r = run_config(n_ch, fs, seconds)
-        case = f"suite {n_ch} ch x {fs / 1000:g} kHz, {seconds:g} s"
+        case = f"suite {n_ch} ch x {fs / 1000:g} kHz, {r['block_s']:g} s blocks, {seconds:g} s"
         rows.append(Row("suite", case + ": blocks lost", r["lost"], "blocks",
                         "blocks offered", r["published"]))
         rows.append(Row("suite", case + ": CPU", r["cores"], "cores", "offered Msamples/s",

@@ -1,5 +1,4 @@
 """Pass-by detection, passing frequencies, frequency fixing, risk, faults and alerts."""
-import math
 
 import numpy as np
 import pytest

@@ -11,8 +11,8 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 from rcl_interfaces.msg import Parameter as ParamMsg, ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from trackvib_msgs.msg import Alert, BandLevels, PassBy  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from trackvib_msgs.msg import BandLevels, PassBy  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_suite_graph import NS, SPEC, run_suite  # noqa: E402

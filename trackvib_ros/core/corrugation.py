@@ -36,6 +36,7 @@ from .bands import PsdBandIntegrator, band_rms, band_set
 from .errors import InputError
 from .levels import level_db
 from .peaks import Peak, find_peaks
+from .spectra import StreamingWelch, WelchConfig, check_finite
 
 EN13231_BANDS_M = ((0.010, 0.030), (0.030, 0.100), (0.100, 0.300), (0.300, 1.000))
 TONAL_EXCESS_MID_DB = 8.0
@@ -223,7 +224,6 @@ def analyse_record(samples, sample_rate_hz: float, speed_m_s: float,
                    **kwargs) -> PassAnalysis:
     """passing_analysis of a whole 1-D record (m/s^2): Welch PSD with at least 6 segments
     (50 % overlap) of a power-of-two length, then peaks, wavelengths and bands."""
-    from .spectra import StreamingWelch, WelchConfig, check_finite
     x = check_finite(np.asarray(samples)).ravel()
     if segment_length is None:
         segment_length = 64

@@ -12,7 +12,6 @@ and keep the healthy ones flowing.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -13,7 +13,6 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from .alerts import SEVERITY_ALARM, SEVERITY_OK, SEVERITY_WARNING, Alert
 from .blocks import Channel

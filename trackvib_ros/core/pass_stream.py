@@ -1,15 +1,18 @@
 """Streaming pass-by detection over a block stream (the same code live and offline).
 
-Blocks of one station are appended to a rolling buffer of at most ``max_buffer_s``; the
+Blocks of one station are kept (as received, float32) for at most ``max_buffer_s``; the
 reference (rail) channel's envelope is kept window by window (windows continue across
 blocks). Every ``check_every_s`` of new data the envelope is searched for passes
 (passby.passes_in_envelope); a pass is complete once it ended at least ``merge_gap_s``
 before the newest data, and is emitted once, with the samples of every channel over it.
 A gap in the stream (a stamp that does not continue the previous block) restarts the
-buffer: no pass is ever stitched across missing data.
+buffer: no pass is ever stitched across missing data. Old blocks are dropped whole, and
+only the blocks under a completed pass are joined, so the cost per block stays flat
+however long the buffer (sample indices below count from the last restart).
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,16 +49,17 @@ class PassStream:
         self._reset(None)
 
     def _reset(self, block: Block | None) -> None:
-        self._chunks: list[np.ndarray] = []
-        self._n = 0
-        self._start_ns = block.stamp_ns if block else 0
+        self._chunks: deque[tuple[int, np.ndarray]] = deque()   # (first sample index, data)
+        self._n = 0                                            # samples since the restart
+        self._t0_ns = block.stamp_ns if block else 0           # stamp of sample 0
         self._fs = block.sample_rate_hz if block else 0.0
         self._ids = tuple(c.id for c in block.channels) if block else ()
-        self._env: list[float] = []
+        self._env: deque[float] = deque()
+        self._env_first = 0                                    # window index of _env[0]
         self._carry = np.empty(0)
         self._expected_ns: int | None = None
         self._since_check = 0
-        self._emitted_until_s = -np.inf
+        self._emitted_until = -1                               # last emitted end, windows
 
     @property
     def window_samples(self) -> int:
@@ -72,16 +76,15 @@ class PassStream:
                 self.restarts += 1
             self._reset(block)
         self._expected_ns = block.end_stamp_ns
-        x = block.samples.astype(np.float64)
-        self._chunks.append(x)
-        self._n += x.shape[1]
-        self._append_envelope(x[ref])
-        self._since_check += x.shape[1]
-        out = []
-        if self._since_check >= self.check_every_s * self._fs:
-            self._since_check = 0
-            out = self._check()
-            self._trim()
+        self._chunks.append((self._n, block.samples))
+        self._n += block.samples_per_channel
+        self._append_envelope(block.samples[ref].astype(np.float64))
+        self._since_check += block.samples_per_channel
+        if self._since_check < self.check_every_s * self._fs:
+            return []
+        self._since_check = 0
+        out = self._check()
+        self._trim()
         return out
 
     def _append_envelope(self, ref: np.ndarray) -> None:
@@ -94,44 +97,41 @@ class PassStream:
         self._carry = y[k * n:]
 
     def _check(self) -> list[CompletedPass]:
-        env = np.asarray(self._env)
-        if env.size < 10:
+        if len(self._env) < 10:
             return []
+        env = np.fromiter(self._env, float, len(self._env))
         dt = self.window_samples / self._fs
-        buffer_end_s = env.size * dt
         out = []
         for p in passes_in_envelope(env, dt, self.config):
-            if p.end_s > buffer_end_s - self.config.merge_gap_s or p.start_s <= \
-                    self._emitted_until_s or p.start_s <= 0:
+            first = self._env_first + int(round(p.start_s / dt))
+            last = self._env_first + int(round(p.end_s / dt))
+            if p.end_s > env.size * dt - self.config.merge_gap_s or first <= self._emitted_until \
+                    or p.start_s <= 0:
                 continue   # still running, already emitted, or cut by the buffer start
-            out.append(self._complete(p))
-            self._emitted_until_s = p.end_s
+            out.append(self._complete(p, self._env_first * dt))
+            self._emitted_until = last
         return out
 
-    def _complete(self, p: PassBy) -> CompletedPass:
-        data = np.concatenate(self._chunks, axis=1)
-        self._chunks = [data]
-        i0, i1 = int(p.start_s * self._fs), int(p.end_s * self._fs)
-        to_ns = lambda s: self._start_ns + int(round(s * 1e9))   # noqa: E731
+    def _complete(self, p: PassBy, offset_s: float) -> CompletedPass:
+        i0 = int((p.start_s + offset_s) * self._fs)
+        i1 = int((p.end_s + offset_s) * self._fs)
+        parts = [d[:, max(0, i0 - s):max(0, i1 - s)] for s, d in self._chunks
+                 if s < i1 and s + d.shape[1] > i0]
+        to_ns = lambda s: self._t0_ns + int(round((s + offset_s) * 1e9))   # noqa: E731
         cp = CompletedPass(self.next_pass_id, to_ns(p.start_s), to_ns(p.end_s),
                            tuple(to_ns(t) for t in p.axle_times_s), p.speed_m_s,
-                           p.speed_std_m_s, self._fs, self._ids, data[:, i0:i1].copy(), p)
+                           p.speed_std_m_s, self._fs, self._ids,
+                           np.concatenate(parts, axis=1).astype(np.float64), p)
         self.next_pass_id += 1
         return cp
 
     def _trim(self) -> None:
-        excess_s = self._n / self._fs - self.max_buffer_s
-        if excess_s <= 0:
+        keep_from = self._n - int(self.max_buffer_s * self._fs)
+        while self._chunks and self._chunks[0][0] + self._chunks[0][1].shape[1] <= keep_from:
+            self._chunks.popleft()
+        if not self._chunks:
             return
-        # drop whole windows from the front, keeping envelope and samples aligned
-        n_win = int(excess_s * self._fs) // self.window_samples
-        drop = n_win * self.window_samples
-        if drop <= 0:
-            return
-        data = np.concatenate(self._chunks, axis=1)[:, drop:]
-        self._chunks = [data]
-        self._n = data.shape[1]
-        self._env = self._env[n_win:]
-        shift_s = drop / self._fs
-        self._start_ns += int(round(shift_s * 1e9))
-        self._emitted_until_s -= shift_s
+        first_window = -(-self._chunks[0][0] // self.window_samples)   # ceil
+        while self._env_first < first_window and self._env:
+            self._env.popleft()
+            self._env_first += 1

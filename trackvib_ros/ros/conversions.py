@@ -1,4 +1,4 @@
-"""core.blocks.Block -> rclpy trackvib_msgs messages (decoding is io.messages.block_from_msg).
+"""Core data <-> rclpy trackvib_msgs messages (block decoding is io.messages.block_from_msg).
 
 ``float32[]`` fields are filled with ``array.array('f', bytes)``: one buffer copy, about
 200 times cheaper than assigning a numpy array (which rclpy copies element by element).
@@ -10,12 +10,17 @@ import array
 import numpy as np
 from builtin_interfaces.msg import Time
 from std_msgs.msg import Header
-from trackvib_msgs.msg import AccelerationBlock, ChannelInfo
+from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg, BandLevels, ChannelInfo, \
+    Spectrum
 
+from ..core.alerts import Alert
 from ..core.blocks import Block
-from ..io.messages import block_fields, block_from_msg, channel_fields, ns_to_sec_nanosec
+from ..core.levels import A0_M_S2, REFERENCE_UNIT
+from ..io.messages import (block_fields, block_from_msg, channel_fields, ns_to_sec_nanosec,
+                           stamp_to_ns)
 
-__all__ = ["block_from_msg", "block_to_msg", "float32_array", "ns_to_time", "header"]
+__all__ = ["block_from_msg", "block_to_msg", "float32_array", "float64_array", "ns_to_time",
+           "header", "alert_to_msg", "alert_from_msg", "spectrum_to_msg", "band_levels_to_msg"]
 
 
 def float32_array(values: np.ndarray) -> array.array:
@@ -47,7 +52,6 @@ def block_to_msg(block: Block, frame_id: str = "") -> AccelerationBlock:
 
 # --- analysis results -> messages ------------------------------------------------------
 def alert_to_msg(alert, station_id: str):
-    from trackvib_msgs.msg import Alert as AlertMsg
     return AlertMsg(header=header(alert.stamp_ns), station_id=station_id, kind=alert.kind,
                     severity=int(alert.severity), source=alert.source, condition=alert.topic,
                     pass_id=int(alert.pass_id),
@@ -58,8 +62,6 @@ def alert_to_msg(alert, station_id: str):
 
 
 def alert_from_msg(msg):
-    from ..core.alerts import Alert
-    from ..io.messages import stamp_to_ns
     return Alert(kind=msg.kind, severity=int(msg.severity), source=msg.source,
                  stamp_ns=stamp_to_ns(msg.header.stamp), reason=msg.reason,
                  topic=msg.condition, pass_id=int(msg.pass_id),
@@ -71,8 +73,6 @@ def alert_from_msg(msg):
 def spectrum_to_msg(stamp_ns: int, station_id: str, channel_id: str, values, config,
                     averages: float, quantity: int, response_channel_id: str = "",
                     unit: str | None = None):
-    import numpy as np
-    from trackvib_msgs.msg import Spectrum
     v = np.asarray(values)
     msg = Spectrum(header=header(stamp_ns), station_id=station_id, channel_id=channel_id,
                    response_channel_id=response_channel_id, quantity=quantity,
@@ -92,8 +92,6 @@ def spectrum_to_msg(stamp_ns: int, station_id: str, channel_id: str, values, con
 def band_levels_to_msg(stamp_ns: int, station_id: str, channel_id: str, bands, levels_db,
                        method: int, integration_time_s: float, overall_db: float,
                        weighting: str = "Z"):
-    from trackvib_msgs.msg import BandLevels
-    from ..core.levels import A0_M_S2, REFERENCE_UNIT
     msg = BandLevels(header=header(stamp_ns), station_id=station_id, channel_id=channel_id,
                      bands_per_octave=int(bands.bands_per_octave), method=method,
                      reference_value=A0_M_S2, reference_unit=REFERENCE_UNIT,

@@ -17,7 +17,7 @@ from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg
 from ..core.alerts import SEVERITY_OK, SEVERITY_WARNING, Alert
 from ..core.blocks import Axis, Block, Channel, Location
 from ..core.errors import InputError
-from ..core.faults import DROP_CHANNEL, FaultConfig, FaultMonitor
+from ..core.faults import FaultConfig, FaultMonitor
 from ..io.messages import stamp_to_ns
 from .conversions import alert_to_msg, block_from_msg, block_to_msg
 from .params import ParamNode, ParamSpec

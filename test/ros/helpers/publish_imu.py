@@ -6,7 +6,6 @@ The z axis carries 9.81 m/s^2 of gravity plus a synthetic pass (rail-like signal
 import sys
 import time
 
-import numpy as np
 
 from child_publisher import publish_all
 from sensor_msgs.msg import Imu
