@@ -1,0 +1,44 @@
+"""use_sim_time: the nodes' diagnostics are stamped from /clock, not the wall clock."""
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from builtin_interfaces.msg import Time  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+
+from trackvib_ros.ros.alerts import AlertsNode  # noqa: E402
+from trackvib_ros.ros.suite import make_executor  # noqa: E402
+
+
+def test_diagnostics_follow_the_clock_topic():
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t"])
+    node = AlertsNode(namespace="/trackvib/simtime", context=ctx,
+                      parameter_overrides=[Parameter("use_sim_time", value=True),
+                                           Parameter("diagnostics_period_s", value=0.1)])
+    probe = rclpy.create_node("probe", context=ctx)
+    clock_pub = probe.create_publisher(Clock, "/clock", 10)
+    got = []
+    probe.create_subscription(DiagnosticArray, "/diagnostics", got.append, 10)
+    ex = make_executor("single", ctx)
+    ex.add_node(node)
+    ex.add_node(probe)
+    try:
+        sim_s = 1000                       # simulated seconds, advanced 1 s per round
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline and not any(d.header.stamp.sec >= 1002 for d in got):
+            clock_pub.publish(Clock(clock=Time(sec=sim_s, nanosec=0)))
+            for _ in range(5):
+                ex.spin_once(timeout_sec=0.02)
+            sim_s = min(sim_s + 1, 1005)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        probe.destroy_node()
+        ctx.try_shutdown()
+    stamps = [d.header.stamp.sec for d in got]
+    assert stamps and all(1000 <= s <= 1005 for s in stamps)
+    assert max(stamps) >= 1002
