@@ -30,7 +30,7 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run_config(n_ch: int, fs: float, seconds: float) -> dict:
+def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single") -> dict:
     import rclpy
 
     from trackvib_msgs.msg import AccelerationBlock, CorrugationReport
@@ -59,7 +59,7 @@ def run_config(n_ch: int, fs: float, seconds: float) -> dict:
                                                              "baseline_passes": 1}}}))
     env = dict(os.environ)
     suite = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
-                              str(params), "--namespace", ns], env=env,
+                              str(params), "--namespace", ns, "--executor", executor], env=env,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx)
@@ -124,11 +124,13 @@ def run(quick: bool) -> list[Row]:
             "TRACKVIB_BENCH_SUITE", "8@25600,16@25600,32@25600,64@25600,16@51200,32@51200,"
             "64@51200").split(",")]
     seconds = 12.0 if quick else float(os.environ.get("TRACKVIB_BENCH_SUITE_S", "60"))
+    executor = os.environ.get("TRACKVIB_BENCH_EXECUTOR", "single")
     rows = []
     for n_ch, fs in configs:
         n_ch = int(n_ch)
-        r = run_config(n_ch, fs, seconds)
-        case = f"suite {n_ch} ch x {fs / 1000:g} kHz, {r['block_s']:g} s blocks, {seconds:g} s"
+        r = run_config(n_ch, fs, seconds, executor)
+        case = (f"suite {n_ch} ch x {fs / 1000:g} kHz, {r['block_s']:g} s blocks, {seconds:g} s"
+                + ("" if executor == "single" else f", {executor} executor"))
         rows.append(Row("suite", case + ": blocks lost", r["lost"], "blocks",
                         "blocks offered", r["published"]))
         rows.append(Row("suite", case + ": CPU", r["cores"], "cores", "offered Msamples/s",

@@ -20,7 +20,8 @@ HELPER = Path(__file__).parent / "helpers" / "publish_passes.py"
 NS = "/trackvib/test"
 
 
-def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None):
+def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None,
+              executor="single"):
     """Run the suite in this process against a publisher process; collect outputs."""
     cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
            "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
@@ -39,7 +40,7 @@ def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None):
     probe.create_subscription(PassBy, f"{NS}/passby", got["passes"].append, rel)
     probe.create_subscription(Alert, f"{NS}/alerts", got["alerts"].append, latched)
     probe.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, rel)
-    ex = make_executor("single", ctx)
+    ex = make_executor(executor, ctx)
     for n in [*nodes, probe]:
         ex.add_node(n)
     proc = subprocess.Popen([sys.executable, str(HELPER), f"{NS}/accel", json.dumps(spec)],
@@ -70,9 +71,10 @@ SPEC = {"speed_kmh": 60, "fs": 25600, "duration_s": 12, "block": 2560,
 
 
 @pytest.mark.slow
-def test_simulated_pass_gives_levels_report_alert_and_diagnostics(tmp_path, child_env):
+@pytest.mark.parametrize("executor", ["single", "events"])
+def test_simulated_pass_gives_levels_report_alert_and_diagnostics(tmp_path, child_env, executor):
     got, nodes = run_suite(tmp_path, child_env, SPEC,
-                           until=lambda g: len(g["reports"]) >= 3)
+                           until=lambda g: len(g["reports"]) >= 3, executor=executor)
     assert len(got["passes"]) == 3
     assert all(p.speed_m_s == pytest.approx(60 / 3.6, rel=0.02) for p in got["passes"])
     rail_bands = [b for b in got["bands"] if b.channel_id == "rail_mid"]

@@ -63,7 +63,13 @@ def run_process(build, label: str, args: list[str], executor_kind: str = "single
         executor = make_executor(executor_kind)
         for n in nodes:
             executor.add_node(n)
-        executor.spin()
+        if executor_kind == "events":
+            # rclpy 7.1's EventsExecutor.spin() does not return on SIGINT here (measured);
+            # short spins let the context's shutdown by the signal handler end the loop
+            while executor.context.ok():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
     except ParameterError as exc:
         print(f"{label}: invalid parameter: {exc}", file=sys.stderr)
         return 2
