@@ -19,6 +19,7 @@ VERBS = {
     "run": "trackvib_ros.cli.run",
     "demo": "trackvib_ros.cli.demo",
     "corrugation": "trackvib_ros.cli.corrugation",
+    "bag": "trackvib_ros.cli.bag",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

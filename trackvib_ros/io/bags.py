@@ -91,3 +91,44 @@ def write_blocks(path: str | Path, topic: str, blocks, compression: str = "zstd"
         for b in blocks:
             w.write(topic, b.stamp_ns, bytes(ts.serialize_cdr(block_to_rosbags(b), BLOCK_TYPE)))
         return w.count
+
+
+def bag_info(path: str | Path) -> dict:
+    """What ``ros2 bag info`` shows: files, storage, duration, start/end, per-topic counts,
+    types, serialization format and offered QoS. Raises BagError naming the file."""
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f"{path}: no such bag")
+    if path.is_file() and path.stat().st_size == 0:
+        raise BagError(f"{path}: empty file (0 bytes)")
+    try:
+        with AnyReader([path], default_typestore=typestore()) as reader:
+            counts: dict[int, int] = {}
+            for conn in reader.connections:
+                counts[conn.id] = int(conn.msgcount)
+            topics = []
+            for conn in reader.connections:
+                ext = getattr(conn, "ext", None)
+                topics.append({"topic": conn.topic, "type": conn.msgtype,
+                               "count": counts[conn.id],
+                               "serialization_format": getattr(ext, "serialization_format", "cdr"),
+                               "offered_qos_profiles": _qos_text(getattr(ext,
+                                                                         "offered_qos_profiles", ""))})
+            start, end = reader.start_time, reader.end_time
+        files = [str(f) for f in (sorted(path.glob("*.mcap")) + sorted(path.glob("*.db3"))
+                                  if path.is_dir() else [path])]
+        storage = "mcap" if any(f.endswith(".mcap") for f in files) else "sqlite3"
+    except (AnyReaderError, OSError, ValueError, KeyError) as exc:
+        raise BagError(f"{path}: {exc}") from None
+    total = sum(t["count"] for t in topics)
+    empty = total == 0
+    return {"path": str(path), "files": files, "storage": storage,
+            "messages": total, "topics": sorted(topics, key=lambda t: t["topic"]),
+            "start_ns": None if empty else int(start), "end_ns": None if empty else int(end),
+            "duration_s": 0.0 if empty else (int(end) - int(start)) * 1e-9}
+
+
+def _qos_text(qos) -> str:
+    if isinstance(qos, str):
+        return qos
+    return "; ".join(str(q) for q in qos) if qos else ""

@@ -1,0 +1,58 @@
+"""`trackvib bag info` on our bag and on rosbag2's own test bags; bad files are named."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from trackvib_ros.io.bags import BagError, bag_info
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_bundled_bag():
+    info = bag_info(ROOT / "bags" / "metro_tangent_corrugation")
+    assert info["storage"] == "mcap" and info["messages"] == 500
+    assert info["duration_s"] == pytest.approx(49.9, abs=1e-6)
+    assert info["topics"][0]["type"] == "trackvib_msgs/msg/AccelerationBlock"
+
+
+@pytest.mark.parametrize("rel,storage,messages", [
+    ("rosbag2_py/test/resources/mcap/wbag", "mcap", 6074),
+    ("rosbag2_py/test/resources/sqlite3/wbag", "sqlite3", 6074),
+    ("rosbag2_py/test/resources/mcap/reindex_test_bags/multiple_files/multiple_files_0.mcap",
+     "mcap", None),
+    ("ros2bag/test/resources/empty_bag", "sqlite3", 0),
+])
+def test_rosbag2_test_bags(refdata, rel, storage, messages):
+    info = bag_info(refdata / "bags" / "rosbag2" / rel)
+    assert info["storage"] == storage
+    if messages is not None:
+        assert info["messages"] == messages
+    else:
+        assert info["messages"] > 0      # a lone split file without metadata.yaml
+
+
+def test_bad_bags_are_refused_naming_the_file(refdata, tmp_path):
+    with pytest.raises(BagError, match="wrong_rmw_test.*wrong_format"):
+        bag_info(refdata / "bags" / "rosbag2" / "rosbag2_tests/resources/mcap/wrong_rmw_test")
+    zero = tmp_path / "zero.mcap"
+    zero.write_bytes(b"")
+    with pytest.raises(BagError, match="zero.mcap: empty file"):
+        bag_info(zero)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes((ROOT / "bags/metro_tangent_corrugation/metro_tangent_corrugation.mcap")
+                    .read_bytes()[:5000])
+    with pytest.raises(BagError, match="cut.mcap"):
+        bag_info(cut)
+
+
+def test_cli_json(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "bag", "info",
+                          str(ROOT / "bags/metro_tangent_corrugation"), "--json"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and json.loads(out.stdout)["messages"] == 500
+    out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "bag", "info",
+                          str(tmp_path / "missing")], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "no such bag" in out.stderr

@@ -1,0 +1,38 @@
+"""``trackvib bag info BAG [--json]``: like ``ros2 bag info`` for MCAP and sqlite3 bags."""
+from __future__ import annotations
+
+import json
+from datetime import datetime, timezone
+
+from ..io.bags import bag_info
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bag", help="bag tools (info)")
+    p.add_argument("action", choices=["info"])
+    p.add_argument("bag", help="bag directory, lone .mcap or .db3")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def _time(ns) -> str:
+    if ns is None:
+        return "-"
+    return datetime.fromtimestamp(ns * 1e-9, tz=timezone.utc).isoformat(timespec="milliseconds")
+
+
+def run(args) -> int:
+    info = bag_info(args.bag)
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"Files:      {', '.join(info['files'])}")
+    print(f"Storage:    {info['storage']}")
+    print(f"Duration:   {info['duration_s']:.3f} s")
+    print(f"Start:      {_time(info['start_ns'])}")
+    print(f"End:        {_time(info['end_ns'])}")
+    print(f"Messages:   {info['messages']}")
+    print("Topics:")
+    for t in info["topics"]:
+        print(f"  {t['topic']}  |  {t['type']}  |  {t['count']} msgs  |  {t['serialization_format']}")
+    return 0
