@@ -39,20 +39,18 @@ def _num(v):
 
 def run(args) -> int:
     import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from trackvib_msgs.msg import AccelerationBlock
-
-    from ..io.bags import BagWriter, read_messages
+    from ..io.bags import BagWriter, bag_info
     from ..io.messages import BLOCK_TYPE
+    from ..ros.replay import BagReplayer, ReplayOptions
     from ..ros.suite import make_executor, make_suite
 
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         raise OSError(f"{out} exists and is not empty: choose another --out")
     out.mkdir(parents=True, exist_ok=True)
-    messages = [m for m in read_messages(args.bag) if m[1] == BLOCK_TYPE]
-    if not messages:
+    block_topics = [t["topic"] for t in bag_info(args.bag)["topics"] if t["type"] == BLOCK_TYPE]
+    if not block_topics:
         raise ValueError(f"{args.bag}: no {BLOCK_TYPE} messages")
     params = out / "demo_params.yaml"
     params.write_text(json.dumps({"/**": {"ros__parameters": {
@@ -71,8 +69,8 @@ def run(args) -> int:
 
     nodes = make_suite(NS, context=context, on_alert=show)
     tap = rclpy.create_node("demo_recorder", context=context)
-    qos = QoSProfile(depth=4000, reliability=ReliabilityPolicy.RELIABLE)
-    pub = tap.create_publisher(AccelerationBlock, f"{NS}/accel", qos)
+    replayer = BagReplayer(tap, args.bag, ReplayOptions(
+        topics=block_topics, remap={t: f"{NS}/accel" for t in block_topics}))
     bag = BagWriter(out / "suite_output")
     collected = {name: [] for name in OUTPUTS}
     typed = {}
@@ -87,18 +85,23 @@ def run(args) -> int:
     for n in [*nodes, tap]:
         executor.add_node(n)
     t0 = time.monotonic()
-    try:
-        while pub.get_subscription_count() < 3 and time.monotonic() - t0 < 10:
-            executor.spin_once(timeout_sec=0.05)
-        ingest = nodes[0]
-        for k, (_, _, _, raw, _) in enumerate(messages):
-            pub.publish(raw)
-            deadline = time.monotonic() + 5
-            while ingest.blocks_out + sum(m.blocks_rejected for m in ingest.monitors.values()) \
-                    < k + 1 and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.01)
+    ingest = nodes[0]
+
+    def spin(timeout_s):
+        executor.spin_once(timeout_sec=timeout_s)
+
+    def taken(k):          # the suite has taken block k (forwarded or counted as rejected)
+        done = ingest.blocks_out + sum(m.blocks_rejected for m in ingest.monitors.values()) >= k
+        if done:
             for _ in range(20):
                 executor.spin_once(timeout_sec=0.0)
+        return done
+
+    try:
+        pub = next(iter(replayer.publishers.values()))
+        while pub.get_subscription_count() < 3 and time.monotonic() - t0 < 10:
+            executor.spin_once(timeout_sec=0.05)
+        replayer.play(spin, lockstep=taken)
         end = time.monotonic() + 2.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
@@ -110,9 +113,10 @@ def run(args) -> int:
         for n in [*nodes, tap]:
             n.destroy_node()
         context.try_shutdown()
-    report = _report(args.bag, collected, typed, alerts, time.monotonic() - t0, len(messages))
+    report = _report(args.bag, collected, typed, alerts, time.monotonic() - t0,
+                     replayer.published)
     (out / "report.json").write_text(json.dumps(report, indent=2))
-    print(f"\n{len(messages)} blocks replayed in {report['wall_time_s']} s; "
+    print(f"\n{replayer.published} blocks replayed in {report['wall_time_s']} s; "
           f"{len(report['passes'])} passes, {len(alerts)} alerts")
     for r in report["corrugation_reports"]:
         print(f"  pass {r['pass_id']} {r['channel']}: risk {r['risk']:.2f}  {r['verdict']}")

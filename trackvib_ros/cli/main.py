@@ -20,6 +20,7 @@ VERBS = {
     "demo": "trackvib_ros.cli.demo",
     "corrugation": "trackvib_ros.cli.corrugation",
     "bag": "trackvib_ros.cli.bag",
+    "replay": "trackvib_ros.cli.replay",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

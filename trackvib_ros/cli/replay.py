@@ -1,0 +1,59 @@
+"""``trackvib replay BAG [--rate R] [--topics ...] [--exclude-regex RE] [--remap a:=b]
+[--clock HZ] [--start-offset S] [--playback-until T] [--delay S]``: publish a bag live."""
+from __future__ import annotations
+
+import sys
+import time
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("replay", help="publish a bag's messages on their topics with their timing")
+    p.add_argument("bag")
+    p.add_argument("--rate", type=float, default=1.0, help="speed factor (2 = twice as fast)")
+    p.add_argument("--topics", nargs="*", help="only these topics")
+    p.add_argument("--exclude-regex", help="leave out topics matching this regular expression")
+    p.add_argument("--remap", nargs="*", default=[], metavar="FROM:=TO")
+    p.add_argument("--clock", type=float, default=0.0, metavar="HZ",
+                   help="publish /clock at this rate (bag time), for use_sim_time graphs")
+    p.add_argument("--start-offset", type=float, default=0.0, help="skip the first S seconds")
+    p.add_argument("--playback-until", type=float, help="stop T seconds after the bag start")
+    p.add_argument("--delay", type=float, default=0.0, help="wait S seconds before playing")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from ..ros.replay import BagReplayer, ReplayOptions
+
+    if not args.rate > 0:
+        raise ValueError(f"--rate must be > 0, got {args.rate}")
+    remap = {}
+    for item in args.remap:
+        src, sep, dst = item.partition(":=")
+        if not sep or not src or not dst:
+            raise ValueError(f"--remap expects FROM:=TO, got {item!r}")
+        remap[src] = dst
+    rclpy.init(args=[sys.argv[0]])
+    node = None
+    try:
+        node = rclpy.create_node("trackvib_replay")
+        rep = BagReplayer(node, args.bag, ReplayOptions(
+            rate=args.rate, topics=args.topics, exclude_regex=args.exclude_regex, remap=remap,
+            start_offset_s=args.start_offset, until_s=args.playback_until, clock_hz=args.clock))
+        for t in sorted(rep.skipped_types):
+            print(f"trackvib replay: no message package for {t}: its topics are skipped",
+                  file=sys.stderr)
+        time.sleep(args.delay)
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        n = rep.play(lambda s: executor.spin_once(timeout_sec=s))
+        print(f"published {n} messages on {len(rep.publishers)} topics")
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,113 @@
+"""Replay of rosbag2 bags (MCAP or sqlite3, lone files or split folders) onto live topics.
+
+Each recorded topic gets a publisher of its recorded type; messages go out as recorded
+(serialised CDR, no decode) in log-time order, paced by the recorded intervals divided by
+``rate`` (or in lockstep with a caller's condition), optionally publishing /clock at
+``clock_hz`` so that ``use_sim_time`` graphs follow the bag's time.
+"""
+from __future__ import annotations
+
+import importlib
+import re
+import time
+from dataclasses import dataclass, field
+
+from builtin_interfaces.msg import Time
+from rosgraph_msgs.msg import Clock
+
+from ..io.bags import read_messages
+from .qos import events_qos, latched_qos
+
+
+def message_class(msgtype: str):
+    """The rclpy class of ``pkg/msg/Name`` (None when the package is not installed)."""
+    pkg, _, name = msgtype.split("/")
+    try:
+        return getattr(importlib.import_module(f"{pkg}.msg"), name)
+    except (ImportError, AttributeError):
+        return None
+
+
+@dataclass
+class ReplayOptions:
+    rate: float = 1.0
+    topics: list[str] | None = None
+    exclude_regex: str | None = None
+    remap: dict = field(default_factory=dict)
+    start_offset_s: float = 0.0
+    until_s: float | None = None
+    clock_hz: float = 0.0
+
+
+class BagReplayer:
+    def __init__(self, node, bag, options: ReplayOptions = ReplayOptions()):
+        self.node = node
+        self.options = options
+        exclude = re.compile(options.exclude_regex) if options.exclude_regex else None
+        self.messages = [m for m in read_messages(bag, options.topics)
+                         if not (exclude and exclude.search(m[0]))]
+        self.publishers = {}
+        self.skipped_types: set[str] = set()
+        for topic, msgtype, _, _, conn in self.messages:
+            if topic in self.publishers or msgtype in self.skipped_types:
+                continue
+            cls = message_class(msgtype)
+            if cls is None:
+                self.skipped_types.add(msgtype)
+                continue
+            qos = latched_qos(100) if _transient_local(conn) else events_qos(1000)
+            self.publishers[topic] = node.create_publisher(
+                cls, options.remap.get(topic, topic), qos)
+        self.clock_pub = node.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
+        self.published = 0
+
+    @property
+    def start_ns(self) -> int:
+        return self.messages[0][2] if self.messages else 0
+
+    def play(self, spin, lockstep=None) -> int:
+        """Publish everything; ``spin(timeout_s)`` runs the caller's executor while waiting.
+
+        ``lockstep(k)``, when given, replaces the timing: after message k the replayer spins
+        until it returns True (e.g. until the suite has taken the message).
+        """
+        o = self.options
+        if not self.messages:
+            return 0
+        t_first = self.start_ns + int(o.start_offset_s * 1e9)
+        t_last = self.start_ns + int(o.until_s * 1e9) if o.until_s is not None else None
+        wall0 = time.monotonic()
+        next_clock = 0.0
+        for k, (topic, msgtype, t_ns, raw, conn) in enumerate(self.messages):
+            pub = self.publishers.get(topic)
+            if pub is None or (t_ns < t_first and not _transient_local(conn)):
+                continue
+            if t_last is not None and t_ns > t_last:
+                break
+            if lockstep is None:
+                due = wall0 + max(0, t_ns - t_first) * 1e-9 / o.rate
+                while True:
+                    now = time.monotonic()
+                    if self.clock_pub and now >= next_clock:
+                        bag_ns = t_first + int((now - wall0) * o.rate * 1e9)
+                        self.clock_pub.publish(Clock(clock=Time(sec=bag_ns // 10**9,
+                                                                nanosec=bag_ns % 10**9)))
+                        next_clock = now + 1.0 / o.clock_hz
+                    if now >= due:
+                        break
+                    spin(min(due - now, 0.01))
+            pub.publish(raw)
+            self.published += 1
+            if lockstep is not None:
+                deadline = time.monotonic() + 5.0
+                while not lockstep(self.published) and time.monotonic() < deadline:
+                    spin(0.01)
+            else:
+                spin(0.0)
+        return self.published
+
+
+def _transient_local(conn) -> bool:
+    ext = getattr(conn, "ext", None)
+    qos = getattr(ext, "offered_qos_profiles", "") if ext else ""
+    return "transient_local" in str(qos).lower() or "durability: 1" in str(qos)
