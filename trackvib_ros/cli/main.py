@@ -21,6 +21,7 @@ VERBS = {
     "corrugation": "trackvib_ros.cli.corrugation",
     "bag": "trackvib_ros.cli.bag",
     "replay": "trackvib_ros.cli.replay",
+    "record": "trackvib_ros.cli.record",
     "msgs": "trackvib_ros.cli.msgs",
 }
 

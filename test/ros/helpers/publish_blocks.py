@@ -1,7 +1,8 @@
 """Child process for transport tests: publish N deterministic acceleration blocks.
 
-Usage: python publish_blocks.py TOPIC N CHANNELS SAMPLES SEED
-Waits for a subscriber, publishes reliably, waits until the subscriber is gone or 30 s.
+Usage: python publish_blocks.py TOPIC N CHANNELS SAMPLES SEED [LINGER_S]
+Waits for a subscriber, publishes reliably, then waits until the subscriber is gone, at
+most LINGER_S (default 30) seconds.
 """
 import sys
 import time
@@ -26,6 +27,7 @@ def make_blocks(n_blocks, n_ch, n, seed, fs=25600.0):
 
 def main():
     topic, n_blocks, n_ch, n, seed = sys.argv[1], *map(int, sys.argv[2:6])
+    linger_s = float(sys.argv[6]) if len(sys.argv) > 6 else 30.0
     rclpy.init()
     node = rclpy.create_node("block_publisher")
     try:
@@ -37,6 +39,7 @@ def main():
         for block in make_blocks(n_blocks, n_ch, n, seed):
             pub.publish(block_to_msg(block))
             time.sleep(0.002)
+        deadline = time.monotonic() + linger_s
         while pub.get_subscription_count() > 0 and time.monotonic() < deadline:
             time.sleep(0.05)
     finally:

@@ -1,0 +1,43 @@
+"""``trackvib record -o OUT [--topics ...|--all] [--compression zstd|none]``: record live
+topics to a rosbag2 MCAP bag until Ctrl-C (or SIGTERM); the bag is closed cleanly."""
+from __future__ import annotations
+
+import sys
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("record", help="record topics to an MCAP bag (rosbag2 layout)")
+    p.add_argument("-o", "--output", required=True, help="new bag folder")
+    sel = p.add_mutually_exclusive_group(required=True)
+    sel.add_argument("--topics", nargs="+")
+    sel.add_argument("--all", action="store_true", help="every topic (hidden ones excepted)")
+    p.add_argument("--compression", choices=["zstd", "none"], default="zstd")
+    p.add_argument("--discovery-period", type=float, default=0.5, help="s between topic scans")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from ..ros.recorder import Recorder
+
+    rclpy.init(args=[sys.argv[0]])
+    node = rec = None
+    try:
+        node = rclpy.create_node("trackvib_record")
+        rec = Recorder(node, args.output, None if args.all else args.topics, args.compression)
+        rec.discover()
+        node.create_timer(args.discovery_period, rec.discover)
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if rec is not None:
+            rec.close()
+            print(f"recorded {rec.received} messages on {len(rec.subscriptions)} topics to "
+                  f"{args.output}", flush=True)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
