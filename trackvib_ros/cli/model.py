@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..core.track.periodic import analyse, dispersion
-from ..core.track.receptance import decay_rate_db_m, rail_receptance
+from ..core.track.receptance import decay_rate_db_m, decay_rate_third_octave, rail_receptance
 from ..core.track.resonances import resonance_table
 from ..io.tracks import dump_track, load_track
 
@@ -28,6 +28,8 @@ def add_parser(sub) -> None:
     p.add_argument("--position", choices=["midspan", "support"], default="midspan")
     p.add_argument("--method", choices=["floquet", "en15461"], default="floquet",
                    help="decay-rate method")
+    p.add_argument("--bands", action="store_true",
+                   help="decay rate in 1/3-octave bands (EN 15461 style) from --fmin to --fmax")
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--csv", action="store_true")
@@ -69,6 +71,13 @@ def run(args) -> int:
         return _emit(args, doc, [("frequency_hz", "magnitude_m_n", "phase_deg")] +
                      list(zip(doc["frequencies_hz"], doc["receptance_magnitude_m_n"],
                               doc["receptance_phase_deg"])))
+    if args.what == "decay" and args.bands:
+        mids, dr = decay_rate_third_octave(track, args.fmin, args.fmax)
+        doc = {"method": "en15461_third_octave", "mid_frequencies_hz": [_r(f) for f in mids],
+               "decay_rate_db_m": [_r(v, 4) for v in dr]}
+        _plot(args, mids, dr, "decay rate (dB/m)", log=True)
+        return _emit(args, doc, [("mid_frequency_hz", "decay_rate_db_m")] +
+                     list(zip(doc["mid_frequencies_hz"], doc["decay_rate_db_m"])))
     if args.what == "decay":
         dr = decay_rate_db_m(track, freqs, args.method)
         doc = {"method": args.method, "frequencies_hz": [_r(f) for f in freqs],

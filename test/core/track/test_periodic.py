@@ -210,3 +210,13 @@ def test_beijing_ladder_track_peaks_near_the_study():
     f = res.bounding_frequencies_hz
     assert min(f, key=lambda x: abs(x - 42)) == pytest.approx(42, rel=0.05)
     assert min(f, key=lambda x: abs(x - 222)) == pytest.approx(222, rel=0.05)
+
+
+def test_decay_rate_in_third_octave_bands():
+    from trackvib_ros.core.track.receptance import decay_rate_third_octave
+    mids, dr = decay_rate_third_octave(preset("crts2-slab"), 50, 1000)
+    assert np.all(dr[mids <= 100] > 3.0)                        # inside the first stop band
+    assert np.all(dr[(mids >= 315) & (mids <= 800)] < 0.5)      # the brief's pass-band decay
+    point = decay_rate_db_m(preset("crts2-slab"), mids, method="en15461")
+    mid = (mids >= 200) & (mids <= 800)                         # smooth region: band ~ point
+    np.testing.assert_allclose(dr[mid], point[mid], rtol=0.35)

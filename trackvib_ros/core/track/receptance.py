@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bands import band_set
 from .blas import single_blas_thread
 from .cell import Cell, build_cell
 from .description import Track
@@ -116,3 +117,25 @@ def decay_rate_db_m(track: Track, frequencies_hz, method: str = "floquet",
         else:
             raise ValueError(f"method must be 'floquet' or 'en15461', got {method!r}")
     return out
+
+
+def decay_rate_third_octave(track: Track, f_low_hz: float = 50.0, f_high_hz: float = 5000.0,
+                            points_per_band: int = 5, n_cells: int = 60,
+                            elements_per_bay: int = 8):
+    """EN 15461-style decay rate per 1/3-octave band: (band mid-frequencies Hz, dB/m).
+
+    In each band |H_m|^2 is averaged over ``points_per_band`` log-spaced frequencies at
+    every section m before the sum DR = 4.343 / sum_m (<|H_m|^2> / <|H_0|^2>) dx, as the
+    standard averages the band-filtered transfer functions.
+    """
+    bands = band_set(f_low_hz, f_high_hz)
+    cell_len = build_cell(track, "midspan", elements_per_bay).length_m
+    out = np.empty(len(bands))
+    with single_blas_thread():
+        for b, (lo, hi) in enumerate(zip(bands.lower_hz, bands.upper_hz)):
+            power = np.zeros(n_cells + 1)
+            for f in np.geomspace(lo, hi, points_per_band + 2)[1:-1]:
+                power += np.abs(transfer_receptances(track, f, n_cells, "midspan",
+                                                     elements_per_bay)) ** 2
+            out[b] = 4.343 / (np.sum(power / power[0]) * cell_len)
+    return bands.mid_hz, out
