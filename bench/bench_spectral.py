@@ -1,6 +1,7 @@
 """Streaming PSD + 1/3-octave (both methods) at 25.6 kHz, 1 and 32 channels.
 
-Baselines in the same run: scipy.signal.welch (same segments) for the PSD path;
+Baselines in the same run: scipy.signal.welch (same segments, same dtype) for the PSD path
+(float32 as the messages carry it, and float64);
 PyOctaveBand 2.0 and python-acoustics 0.2.6 (in its own venv, scipy 1.16) filter banks
 for the time-domain path, each on the same 31 bands 10 Hz-10 kHz.
 """
@@ -37,6 +38,19 @@ def run(quick: bool) -> list[Row]:
     cfg = WelchConfig(sample_rate_hz=FS, segment_length=4096)
     for n_ch in (1, 32):
         x = _signal(n_ch, seconds)
+        x32 = x.astype(np.float32)        # the wire format of AccelerationBlock
+
+        def ours_psd32():
+            est = StreamingWelch(cfg, n_ch)
+            for blk in np.array_split(x32, max(1, x32.shape[1] // 2560), axis=1):
+                est.feed(blk)
+            PsdBandIntegrator(bands, cfg.resolution_hz, 2049).mean_square(est.psd())
+
+        a = measure(ours_psd32, repeats=3 if quick else 7)
+        b = measure(lambda: scipy.signal.welch(x32, FS, nperseg=4096), repeats=3 if quick else 7)
+        rows.append(Row("spectral", f"streaming PSD + 1/3-oct, float32 blocks, {n_ch} ch",
+                        a.rate(x.size) / 1e6, "Msamples/s/core", "scipy.signal.welch (float32)",
+                        b.rate(x.size) / 1e6))
 
         def ours_psd():
             est = StreamingWelch(cfg, n_ch)
@@ -49,7 +63,7 @@ def run(quick: bool) -> list[Row]:
 
         a = measure(ours_psd, repeats=3 if quick else 7)
         b = measure(scipy_welch, repeats=3 if quick else 7)
-        rows.append(Row("spectral", f"streaming PSD + 1/3-oct, {n_ch} ch",
+        rows.append(Row("spectral", f"streaming PSD + 1/3-oct, float64 blocks, {n_ch} ch",
                         a.rate(x.size) / 1e6, "Msamples/s/core", "scipy.signal.welch",
                         b.rate(x.size) / 1e6))
 

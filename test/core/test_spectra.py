@@ -124,3 +124,19 @@ def test_bad_shapes_and_empty_blocks():
 def test_bad_config_names_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=field):
         WelchConfig(**kwargs)
+
+
+def test_float32_input_stays_single_precision_and_matches_scipy():
+    """The wire format is float32: it is transformed in float32 like scipy.signal.welch does."""
+    rng = np.random.default_rng(12)
+    x = rng.standard_normal((4, 30000)).astype(np.float32)
+    cfg = WelchConfig(sample_rate_hz=FS, segment_length=1024)
+    est = StreamingWelch(cfg, 4, pairs=((0, 1),))
+    feed_randomly(est, x, rng)
+    _, ref32 = scipy.signal.welch(x, FS, nperseg=1024)
+    _, ref64 = scipy.signal.welch(x.astype(np.float64), FS, nperseg=1024)
+    np.testing.assert_allclose(est.psd(), ref32, rtol=2e-4, atol=1e-6 * ref64.max())
+    np.testing.assert_allclose(est.psd(), ref64, rtol=2e-4, atol=1e-6 * ref64.max())
+    _, c64 = scipy.signal.csd(x[0].astype(np.float64), x[1].astype(np.float64), FS, nperseg=1024)
+    np.testing.assert_allclose(est.csd(0), c64, rtol=1e-3, atol=1e-5 * np.abs(c64).max())
+    assert est.psd().dtype == np.float64

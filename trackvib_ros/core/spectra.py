@@ -91,11 +91,12 @@ class WelchConfig:
 
 
 def check_finite(samples: np.ndarray, what: str = "samples") -> np.ndarray:
-    """``samples`` as a float array, or InputError naming how many values are not finite."""
+    """``samples`` as float32 (if given so) or float64, or InputError naming how many values
+    are not finite."""
     arr = np.asarray(samples)
     if not np.issubdtype(arr.dtype, np.floating) and not np.issubdtype(arr.dtype, np.integer):
         raise InputError(f"{what}: numeric samples expected, got dtype {arr.dtype}")
-    arr = arr.astype(np.float64, copy=False)
+    arr = arr.astype(np.float32 if arr.dtype == np.float32 else np.float64, copy=False)
     bad = arr.size - int(np.count_nonzero(np.isfinite(arr)))
     if bad:
         raise InputError(f"{what}: {bad} of {arr.size} values are NaN or infinite")
@@ -123,6 +124,8 @@ class StreamingWelch:
         n = config.segment_length
         self._window = scipy.signal.get_window(config.window, n).astype(np.float64)
         self._window_fft = scipy.fft.rfft(self._window)
+        self._window32 = self._window.astype(np.float32)
+        self._window_fft32 = scipy.fft.rfft(self._window32)
         if config.scaling == "density":
             scale = 1.0 / (config.sample_rate_hz * np.sum(self._window ** 2))
         else:
@@ -138,7 +141,7 @@ class StreamingWelch:
 
     def reset(self) -> None:
         """Forget all data and averages."""
-        self._buffer = np.empty((self.n_channels, 0))
+        self._buffer = np.empty((self.n_channels, 0), np.float32)   # adopts the input dtype
         self._auto = np.zeros((self.n_channels, self.config.segment_length // 2 + 1))
         self._cross = np.zeros((len(self.pairs), self.config.segment_length // 2 + 1), complex)
         self._pending: list[np.ndarray] = []
@@ -190,22 +193,31 @@ class StreamingWelch:
 
     def _accumulate(self, segs: np.ndarray) -> None:
         # Constant detrend folded into the transform: FFT((x - m) w) = FFT(x w) - m FFT(w),
-        # one pass less over the segments than detrending first.
+        # one pass less over the segments than detrending first. float32 input stays float32
+        # through the transform (as in scipy.signal.welch); sums are taken in float64.
         if self.config.detrend == "linear":
             segs = scipy.signal.detrend(segs, axis=-1, type="linear")
-        spec = scipy.fft.rfft(segs * self._window, axis=-1, overwrite_x=True)  # (ch, seg, f)
+        single = segs.dtype == np.float32
+        window = self._window32 if single else self._window
+        spec = scipy.fft.rfft(segs * window, axis=-1, overwrite_x=True)  # (ch, seg, f)
         if self.config.detrend == "constant":
-            spec -= segs.mean(axis=-1, keepdims=True) * self._window_fft
+            spec -= segs.mean(axis=-1, keepdims=True) * (self._window_fft32 if single
+                                                         else self._window_fft)
         auto = spec.real ** 2
         auto += spec.imag ** 2
-        auto *= self._scale
-        cross = np.conj(spec[self._pair_in]) * spec[self._pair_out] * self._scale
+        cross = np.conj(spec[self._pair_in]) * spec[self._pair_out]
+        if self.config.averaging == "linear":
+            auto = auto.sum(axis=1, dtype=np.float64)[:, None] * self._scale
+            cross = cross.sum(axis=1, dtype=np.complex128)[:, None] * self._scale
+        else:
+            auto = auto.astype(np.float64) * self._scale
+            cross = cross.astype(np.complex128) * self._scale
         k = segs.shape[1]
         if self.config.averaging == "linear":
             total = self._segments + k
-            self._auto = (self._auto * self._segments + auto.sum(axis=1)) / total
+            self._auto = (self._auto * self._segments + auto[:, 0]) / total
             if len(self.pairs):
-                self._cross = (self._cross * self._segments + cross.sum(axis=1)) / total
+                self._cross = (self._cross * self._segments + cross[:, 0]) / total
         else:
             a = self.config.alpha
             for s in range(k):
