@@ -56,3 +56,15 @@ def test_cli_json(tmp_path):
     out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "bag", "info",
                           str(tmp_path / "missing")], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "no such bag" in out.stderr
+
+
+def test_bundled_bag_decodes_with_the_mcap_ros2_reader():
+    """An independent decoder (mcap's ROS 2 support) reads our embedded schemas."""
+    mcap_ros2 = pytest.importorskip("mcap_ros2.reader")
+    msgs = list(mcap_ros2.read_ros2_messages(
+        str(ROOT / "bags/metro_tangent_corrugation/metro_tangent_corrugation.mcap")))
+    assert len(msgs) == 500
+    first = msgs[0].ros_msg
+    assert msgs[0].schema.name == "trackvib_msgs/msg/AccelerationBlock"
+    assert first.sample_rate_hz == 12800.0 and first.channels[1].id == "sleeper"
+    assert len(first.samples_m_s2) == 2 * first.samples_per_channel
