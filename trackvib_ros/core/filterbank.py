@@ -74,6 +74,8 @@ class GradeResult:
 class FilterBank:
     """Streaming band filters for ``n_channels`` channels at ``sample_rate_hz`` (Hz)."""
 
+    BATCH_S = 0.5
+
     def __init__(self, sample_rate_hz: float, bands: BandSet, n_channels: int = 1,
                  order: int | None = None, performance_class: int = 1,
                  mistune: float = 1.0) -> None:
@@ -131,20 +133,37 @@ class FilterBank:
         self._band_zi = [np.zeros((s.shape[0], ch, 2)) for s in self.band_sos]
         self._aa_zi = [np.zeros((self.aa_sos.shape[0], ch, 2)) for _ in range(self.n_levels - 1)]
         self._phase = [0] * (self.n_levels - 1)     # index parity of the next AA output
+        self._pending: list[np.ndarray] = []
+        self._pending_n = 0
         self._seen = [0] * self.n_levels            # samples seen per level since start
 
     def reset_levels(self) -> None:
         """Restart the level integration; filter states are kept (no new transient)."""
+        self._flush()
         self._sum_sq = np.zeros((self.n_channels, len(self.bands)))
         self._count = np.zeros(len(self.bands), dtype=np.int64)
 
     def feed(self, samples: np.ndarray) -> None:
-        """Filter a block of shape (n_channels, n) (or (n,) for one channel), m/s^2."""
+        """Filter a block of shape (n_channels, n) (or (n,) for one channel), m/s^2.
+
+        Blocks are gathered until ``BATCH_S`` of signal are pending (one filter call per
+        band for many small blocks), and whenever levels are asked for.
+        """
         x = check_finite(samples)
         if x.ndim == 1 and self.n_channels == 1:
             x = x[np.newaxis]
         if x.ndim != 2 or x.shape[0] != self.n_channels:
             raise InputError(f"block of shape {x.shape}; expected ({self.n_channels}, n)")
+        self._pending.append(x)
+        self._pending_n += x.shape[1]
+        if self._pending_n >= self.BATCH_S * self.sample_rate_hz:
+            self._flush()
+
+    def _flush(self) -> None:
+        if not self._pending:
+            return
+        x = np.concatenate(self._pending, axis=1) if len(self._pending) > 1 else self._pending[0]
+        self._pending, self._pending_n = [], 0
         for level in range(self.n_levels):
             if x.shape[1]:
                 self._run_bands(level, x)
@@ -174,6 +193,7 @@ class FilterBank:
 
         NaN for bands that have no settled output yet.
         """
+        self._flush()
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(self._count > 0, self._sum_sq / np.maximum(self._count, 1), np.nan)
 
