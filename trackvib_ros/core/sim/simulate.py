@@ -1,0 +1,177 @@
+"""One vehicle pass over a station of the modelled track: configuration, run, truth.
+
+Geometry (m, along the finite track model): the trailing wheel starts ``margin_m`` from
+the track's start, the station (a support) lies ``approach_m`` ahead of the leading wheel
+at t = 0, and the run ends when the trailing wheel is ``departure_m`` past the station.
+Another ``margin_m`` of track lies beyond. Roughness positions are relative to the station.
+Sensors are placed relative to the station support: rail (foot, vertical) at any offset
+(0 = above the support, L/2 = mid-span), sleeper or second beam under the station.
+Sensor noise: white, Gaussian, with the given amplitude spectral density (m/s^2/sqrt(Hz)).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..blocks import Channel, Location
+from ..errors import ConfigError
+from ..track.description import Track
+from .finite_track import FiniteTrack, build_finite_track
+from .integrate import Run, decimate, integrate
+from .roughness import Polygon
+from .vehicle import Vehicle
+
+
+MIN_INTEGRATION_HZ = 25600.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sensor:
+    id: str
+    kind: str = "rail"                 # rail | sleeper | beam
+    offset_m: float = 0.0              # from the station support (rail sensors)
+    full_scale_m_s2: float = 0.0
+
+    def __post_init__(self):
+        if self.kind not in ("rail", "sleeper", "beam"):
+            raise ConfigError(f"sensor {self.id}: kind must be rail, sleeper or beam")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    track: Track
+    vehicle: Vehicle
+    speed_m_s: float
+    sample_rate_hz: float = 25600.0
+    sensors: tuple = ()
+    rail_roughness: tuple = ()          # callables r(x_rel_station_m) -> m
+    wheel_roughness: tuple = ()         # Polygon(...) entries
+    approach_m: float = 6.0
+    departure_m: float = 6.0
+    margin_m: float = 12.0
+    f_max_hz: float = 5000.0
+    elements_per_bay: int = 6
+    substeps: int = 0                   # integration steps per output sample (0: auto)
+    noise_asd_m_s2_rthz: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if not 0.1 <= self.speed_m_s <= 140:
+            raise ConfigError(f"speed {self.speed_m_s} m/s outside 0.1-140 m/s")
+        if not 256 <= self.sample_rate_hz <= 102400:
+            raise ConfigError(f"sample rate {self.sample_rate_hz} Hz outside 256-102400 Hz")
+        if self.margin_m < 3 * self.track.support.spacing_m:
+            raise ConfigError("margin_m must cover at least three bays")
+
+    @property
+    def integration_substeps(self) -> int:
+        """Steps per output sample: an integration rate of at least 2.5 f_max and 25.6 kHz
+        (at 12.8 kHz the 2 kHz band moved 0.6 dB when the step was halved; at 25.6 kHz
+        less than 0.5 dB up to 2 kHz, tested)."""
+        return self.substeps or max(1, math.ceil(max(2.5 * self.f_max_hz, MIN_INTEGRATION_HZ)
+                                                 / self.sample_rate_hz))
+
+
+@dataclass
+class SimResult:
+    """Sensor accelerations (m/s^2, float64, (channels, samples)) at ``sample_rate_hz``,
+    contact forces (N) at the same rate, and the truth record."""
+
+    sample_rate_hz: float
+    channels: tuple
+    accel_m_s2: np.ndarray
+    contact_force_n: np.ndarray
+    truth: dict
+    model: FiniteTrack = field(repr=False)
+
+    @property
+    def t_s(self) -> np.ndarray:
+        return np.arange(self.accel_m_s2.shape[1]) / self.sample_rate_hz
+
+
+def layout(cfg: SimConfig) -> dict:
+    """Positions (m) of the run: track length, station, wheel start positions, duration."""
+    wx = cfg.vehicle.wheel_x_m
+    span = float(wx[0] - wx[-1])
+    spacing = cfg.track.support.spacing_m
+    station = math.ceil((cfg.margin_m + span + cfg.approach_m) / spacing) * spacing
+    lead0 = station - cfg.approach_m
+    travel = (station + cfg.departure_m) - (lead0 - span)
+    length = lead0 + travel + cfg.margin_m
+    n_cells = math.ceil(length / cfg.track.cell_length_m) + 1
+    return {"station_m": station, "wheel_x0_m": lead0 + (wx - wx[0]), "travel_m": travel,
+            "duration_s": travel / cfg.speed_m_s, "n_cells": n_cells}
+
+
+def sensor_dof(model: FiniteTrack, sensor: Sensor, station_m: float) -> int:
+    if sensor.kind == "rail":
+        return int(model.rail_w[model.nearest_rail_node(station_m + sensor.offset_m)])
+    k = int(round(station_m / model.track.support.spacing_m))
+    if sensor.kind == "sleeper":
+        if model.track.sleeper is None:
+            raise ConfigError(f"sensor {sensor.id}: this track has no sleepers")
+        return model.dof(f"sleeper{k}.w")
+    if model.track.second_beam is None:
+        raise ConfigError(f"sensor {sensor.id}: this track has no second beam")
+    return model.dof(f"beam.w@{station_m:.4f}")
+
+
+def channel_of(sensor: Sensor, station_m: float, spacing_m: float) -> Channel:
+    loc = {"rail": Location.RAIL_FOOT, "sleeper": Location.SLEEPER,
+           "beam": Location.LADDER_BEAM}[sensor.kind]
+    off = sensor.offset_m if sensor.kind == "rail" else 0.0
+    return Channel(sensor.id, loc, position_m=round(station_m + off, 4),
+                   offset_from_support_m=round(abs(off) % spacing_m, 4),
+                   full_scale_m_s2=sensor.full_scale_m_s2)
+
+
+def simulate(cfg: SimConfig, model: FiniteTrack | None = None) -> SimResult:
+    """Run one pass; ``model`` may be given to reuse a built track model of the same size."""
+    if not cfg.sensors:
+        raise ConfigError("give at least one sensor")
+    lay = layout(cfg)
+    if model is None:
+        model = build_finite_track(cfg.track, lay["n_cells"], cfg.elements_per_bay,
+                                   cfg.f_max_hz)
+    sub = cfg.integration_substeps
+    fs_int = cfg.sample_rate_hz * sub
+    n_out = int(lay["duration_s"] * cfg.sample_rate_hz)
+    station = lay["station_m"]
+    dofs = [sensor_dof(model, s, station) for s in cfg.sensors]
+    polys = [p for p in cfg.wheel_roughness if isinstance(p, Polygon)]
+    diameter = cfg.vehicle.wheel_diameter_m
+
+    def roughness(j, x, s):
+        r = np.zeros(np.shape(x))
+        for prof in cfg.rail_roughness:
+            r = r + prof(x - station)
+        for p in polys:
+            if j in p.wheels:
+                r = r + p(s, diameter)
+        return r
+
+    run: Run = integrate(model, dofs, 1.0 / fs_int, n_out * sub, cfg.vehicle,
+                         lay["wheel_x0_m"], cfg.speed_m_s, roughness)
+    accel = decimate(run.sensor_accel_m_s2, sub)[:, :n_out]
+    force = decimate(run.contact_force_n, sub)[:, :n_out]
+    if cfg.noise_asd_m_s2_rthz > 0:
+        rng = np.random.default_rng(cfg.seed)
+        accel = accel + rng.normal(0.0, cfg.noise_asd_m_s2_rthz * math.sqrt(
+            cfg.sample_rate_hz / 2), accel.shape)
+    spacing = cfg.track.support.spacing_m
+    channels = tuple(channel_of(s, station, spacing) for s in cfg.sensors)
+    axle_times = (station - lay["wheel_x0_m"]) / cfg.speed_m_s
+    truth = {
+        "speed_m_s": cfg.speed_m_s, "sample_rate_hz": cfg.sample_rate_hz,
+        "integration_rate_hz": fs_int, "duration_s": n_out / cfg.sample_rate_hz,
+        "station_m": station, "axle_times_s": [round(float(t), 6) for t in axle_times],
+        "static_wheel_loads_n": cfg.vehicle.static_wheel_loads_n.round(1).tolist(),
+        "contact_loss_fraction": (run.contact_lost_steps / max(1, run.wheel_x_m.shape[1]))
+        .round(6).tolist(),
+        "peak_contact_force_n": run.contact_force_n.max(axis=1).round(1).tolist(),
+        "modes": model.n_modes, "f_max_hz": cfg.f_max_hz, "track_length_m": model.length_m,
+        "track": cfg.track.to_dict(), "vehicle": cfg.vehicle.name,
+    }
+    return SimResult(cfg.sample_rate_hz, channels, accel, force, truth, model)
