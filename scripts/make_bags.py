@@ -1,6 +1,7 @@
-"""Regenerate the bundled demo bags in bags/ (deterministic; see bags/README.md).
+"""Regenerate the bundled bags in bags/ (deterministic; see bags/README.md).
 
-Usage: .venv/bin/python scripts/make_bags.py [--out bags]
+Usage: .venv/bin/python scripts/make_bags.py [--out bags] [--only NAME]
+The simulator bags are the same as `trackvib simulate` with the arguments in SIMULATED.
 """
 from __future__ import annotations
 
@@ -45,15 +46,36 @@ def demo_blocks():
             t += round(BLOCK * 1e9 / FS)
 
 
+# bag name -> `trackvib simulate` arguments
+SIMULATED = {
+    "metro_tangent_sim": ["--scenario", "metro-tangent-roaring", "--fs", "12800",
+                          "--depth-scales", "0,0,0,1,1.3", "--station", "sim_station"],
+    "beijing_ladder_sim": ["--scenario", "beijing-ladder-corrugation", "--fs", "6400",
+                           "--depth-scales", "0,1", "--station", "beijing"],
+}
+
+
 def main() -> int:
+    from trackvib_ros.cli.main import main as trackvib
+
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "bags"))
+    ap.add_argument("--only", help="one bag name")
     args = ap.parse_args()
-    path = Path(args.out) / "metro_tangent_corrugation"
-    if path.exists():
-        shutil.rmtree(path)
-    n = write_blocks(path, "/trackvib/demo_station/accel", demo_blocks())
-    print(f"wrote {n} blocks to {path}")
+    if args.only in (None, "metro_tangent_corrugation"):
+        path = Path(args.out) / "metro_tangent_corrugation"
+        if path.exists():
+            shutil.rmtree(path)
+        n = write_blocks(path, "/trackvib/demo_station/accel", demo_blocks())
+        print(f"wrote {n} blocks to {path}")
+    for name, argv in SIMULATED.items():
+        if args.only not in (None, name):
+            continue
+        path = Path(args.out) / name
+        if path.exists():
+            shutil.rmtree(path)
+        if trackvib(["simulate", *argv, "-o", str(path)]) != 0:
+            return 1
     return 0
 
 

@@ -2,17 +2,55 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from trackvib_ros.io.bags import read_messages
 
 
+BAGS = Path(__file__).resolve().parents[2] / "bags"
+
+
 @pytest.mark.slow
-def test_demo_on_the_bundled_bag(tmp_path, child_env):
+def test_demo_default_on_the_simulated_bag(tmp_path, child_env):
+    """bags/metro_tangent_sim: five simulated passes at 60 km/h, the last two over 33.3 mm
+    and 16.7 mm corrugation (see bags/README.md and its truth.json)."""
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "demo", "--out",
                           str(out)], capture_output=True, text=True, timeout=600, env=child_env)
+    assert res.returncode == 0, res.stderr[-3000:]
+    truth = json.loads((BAGS / "metro_tangent_sim" / "truth.json").read_text())
+    report = json.loads((out / "report.json").read_text())
+    assert report["bag"].endswith("metro_tangent_sim")
+    assert len(report["passes"]) == len(truth["passes"]) == 5
+    for p, t in zip(report["passes"], truth["passes"]):
+        assert p["speed_m_s"] == pytest.approx(t["speed_m_s"], rel=0.01)   # the speed topic
+        first_axle_s = t["axle_times_ns"][0] * 1e-9
+        assert p["start_s"] < first_axle_s < p["end_s"]
+    verdicts = {}
+    for r in report["corrugation_reports"]:
+        verdicts.setdefault(r["pass_id"], []).append(r)
+    for k in (4, 5):
+        found = {round(pk["wavelength_mm"] / (1000 / 60) * 2) / 2 for r in verdicts[k]
+                 for pk in r["peaks"][:3]}
+        assert all(r["verdict"].startswith("corrugated") for r in verdicts[k])
+        assert found >= {1.0, 2.0}          # 16.7 mm and 33.3 mm, within a few %
+        wl = [pk["wavelength_mm"] for r in verdicts[k] for pk in r["peaks"][:3]]
+        assert min(abs(w / (1000 / 60) - 1) for w in wl) < 0.03
+    for k in (1, 2, 3):
+        assert all(r["verdict"] == "baseline learning" for r in verdicts[k])
+    kinds = {(a["kind"], a["severity"]) for a in report["alerts"]}
+    assert ("corrugation_risk", "ALARM") in kinds
+    assert all(a["pass_id"] in (4, 5) for a in report["alerts"])
+
+
+@pytest.mark.slow
+def test_demo_on_the_kinematic_bag(tmp_path, child_env):
+    out = tmp_path / "demo"
+    res = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "demo",
+                          str(BAGS / "metro_tangent_corrugation"), "--out", str(out)],
+                         capture_output=True, text=True, timeout=600, env=child_env)
     assert res.returncode == 0, res.stderr[-3000:]
     assert "ALARM" in res.stdout and "corrugation_risk" in res.stdout
     report = json.loads((out / "report.json").read_text())

@@ -1,6 +1,7 @@
 """``trackvib demo [BAG] [--out DIR]``: the main job on the embedded default.
 
-Replays a bag of acceleration blocks (default: the bundled bags/metro_tangent_corrugation)
+Replays a bag of acceleration blocks (default: the bundled bags/metro_tangent_sim, made by
+the vehicle-track simulator; its speed topic is replayed too)
 through the whole live suite in this process, prints the alerts as they come, records the
 suite's outputs to an MCAP bag and writes a JSON report of passes, corrugation reports,
 model state and alerts. Blocks are published one at a time and the executor is run until
@@ -15,13 +16,14 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_BAG = ROOT / "bags" / "metro_tangent_corrugation"
+DEFAULT_BAG = ROOT / "bags" / "metro_tangent_sim"
 NS = "/trackvib/demo_station"
 OUTPUTS = {"alerts": "trackvib_msgs/msg/Alert", "passby": "trackvib_msgs/msg/PassBy",
            "corrugation": "trackvib_msgs/msg/CorrugationReport",
            "band_levels": "trackvib_msgs/msg/BandLevels",
            "model_state": "trackvib_msgs/msg/TrackModelState"}
 SEVERITY = {0: "OK", 1: "INFO", 2: "WARNING", 3: "ALARM"}
+SPEED_TYPE = "std_msgs/msg/Float64"
 
 
 def add_parser(sub) -> None:
@@ -49,13 +51,18 @@ def run(args) -> int:
     if out.exists() and any(out.iterdir()):
         raise OSError(f"{out} exists and is not empty: choose another --out")
     out.mkdir(parents=True, exist_ok=True)
-    block_topics = [t["topic"] for t in bag_info(args.bag)["topics"] if t["type"] == BLOCK_TYPE]
+    topics = bag_info(args.bag)["topics"]
+    block_topics = [t["topic"] for t in topics if t["type"] == BLOCK_TYPE]
+    speed_topics = [t["topic"] for t in topics if t["type"] == SPEED_TYPE
+                    and t["topic"].endswith("/speed")][:1]
     if not block_topics:
         raise ValueError(f"{args.bag}: no {BLOCK_TYPE} messages")
     params = out / "demo_params.yaml"
     params.write_text(json.dumps({"/**": {"ros__parameters": {
         "reliable": True, "queue_depth": 4000, "station_id": "demo_station",
-        "track": "metro-tangent-dtvi", "baseline_passes": 3}}}))
+        "track": "metro-tangent-dtvi", "baseline_passes": 3,
+        # a measured train speed in the bag (the simulator's) is used; else the axle spacing
+        "speed_source": "topic" if speed_topics else "axles"}}}))
     ros_args = ["--ros-args", "--params-file", str(params)] + \
         (["--params-file", args.params] if args.params else [])
     context = rclpy.context.Context()
@@ -70,7 +77,9 @@ def run(args) -> int:
     nodes = make_suite(NS, context=context, on_alert=show)
     tap = rclpy.create_node("demo_recorder", context=context)
     replayer = BagReplayer(tap, args.bag, ReplayOptions(
-        topics=block_topics, remap={t: f"{NS}/accel" for t in block_topics}))
+        topics=block_topics + speed_topics,
+        remap={**{t: f"{NS}/accel" for t in block_topics},
+               **{t: f"{NS}/speed" for t in speed_topics}}))
     bag = BagWriter(out / "suite_output")
     collected = {name: [] for name in OUTPUTS}
     typed = {}
@@ -90,7 +99,8 @@ def run(args) -> int:
     def spin(timeout_s):
         executor.spin_once(timeout_sec=timeout_s)
 
-    def taken(k):          # the suite has taken block k (forwarded or counted as rejected)
+    def taken(_):          # the suite has taken every block published (forwarded or rejected)
+        k = sum(replayer.published_by_topic.get(t, 0) for t in block_topics)
         done = ingest.blocks_out + sum(m.blocks_rejected for m in ingest.monitors.values()) >= k
         if done:
             for _ in range(20):
@@ -98,7 +108,7 @@ def run(args) -> int:
         return done
 
     try:
-        pub = next(iter(replayer.publishers.values()))
+        pub = replayer.publishers[block_topics[0]]
         while pub.get_subscription_count() < 3 and time.monotonic() - t0 < 10:
             executor.spin_once(timeout_sec=0.05)
         replayer.play(spin, lockstep=taken)

@@ -23,6 +23,7 @@ VERBS = {
     "replay": "trackvib_ros.cli.replay",
     "record": "trackvib_ros.cli.record",
     "msgs": "trackvib_ros.cli.msgs",
+    "simulate": "trackvib_ros.cli.simulate",
 }
 
 

@@ -10,6 +10,20 @@ from ..core.track.description import Track, track_from_dict, with_overrides
 from ..core.track.presets import PRESETS, preset
 
 
+def load_yaml(source: str | Path) -> dict:
+    """A YAML mapping from a file (safe_load), with the file named in any error."""
+    path = Path(source)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such file")
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    return data
+
+
 def load_track(source: str, overrides: list[str] | None = None) -> Track:
     """A preset name (see PRESETS) or the path of a YAML track description."""
     if source in PRESETS:
@@ -19,11 +33,7 @@ def load_track(source: str, overrides: list[str] | None = None) -> Track:
         if not path.is_file():
             raise ConfigError(f"{source!r} is neither a preset ({', '.join(PRESETS)}) "
                               "nor a YAML file")
-        try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{path}: not valid YAML ({exc})") from None
-        track = track_from_dict(data, name=path.stem)
+        track = track_from_dict(load_yaml(path), name=path.stem)
     return with_overrides(track, overrides) if overrides else track
 
 

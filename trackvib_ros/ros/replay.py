@@ -60,6 +60,7 @@ class BagReplayer:
                 cls, options.remap.get(topic, topic), qos)
         self.clock_pub = node.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
         self.published = 0
+        self.published_by_topic: dict[str, int] = {}
 
     @property
     def start_ns(self) -> int:
@@ -98,6 +99,7 @@ class BagReplayer:
                     spin(min(due - now, 0.01))
             pub.publish(raw)
             self.published += 1
+            self.published_by_topic[topic] = self.published_by_topic.get(topic, 0) + 1
             if lockstep is not None:
                 deadline = time.monotonic() + 5.0
                 while not lockstep(self.published) and time.monotonic() < deadline:
