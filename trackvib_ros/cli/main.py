@@ -24,6 +24,7 @@ VERBS = {
     "record": "trackvib_ros.cli.record",
     "msgs": "trackvib_ros.cli.msgs",
     "simulate": "trackvib_ros.cli.simulate",
+    "analyze": "trackvib_ros.cli.analyze",
 }
 
 

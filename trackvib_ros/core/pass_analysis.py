@@ -139,3 +139,18 @@ class PassAnalyser:
                           threshold=top.nearest_resonance_hz if hit else math.nan, unit="Hz",
                           resonance=top.nearest_resonance if hit else ""), hit))
         return out
+
+
+def verdict(res: PassResult, ch: ChannelResult) -> str:
+    """One-line verdict of a channel's pass: 'baseline learning', 'normal' or 'corrugated',
+    with the strongest peak's wavelength, frequency and nearby resonance."""
+    if res.baseline_learning:
+        return "baseline learning"
+    top = ch.analysis.peaks[0] if ch.analysis.peaks else None
+    text = "corrugated" if ch.risk.corrugated else "normal"
+    if top:
+        text += f": {top.wavelength_m * 1e3:.0f} mm at {top.frequency_hz:.0f} Hz"
+        if top.nearest_resonance:
+            text += f" near {top.nearest_resonance}"
+    return text
+

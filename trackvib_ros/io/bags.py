@@ -12,6 +12,7 @@ from typing import Iterator
 
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.serde import SerdeError
 from rosbags.rosbag2.writer import CompressionFormat, CompressionMode
 
 from ..core.blocks import Block
@@ -25,17 +26,28 @@ class BagError(TrackvibError):
 
 
 def read_messages(path: str | Path, topics: list[str] | None = None) -> Iterator[tuple]:
-    """(topic, msgtype, log time ns, raw CDR bytes, connection) in log-time order."""
+    """(topic, msgtype, log time ns, raw CDR bytes, connection) in log-time order.
+
+    ROS 1 bags (``.bag``) are read too; their messages are converted to CDR. Errors name
+    the file and how many messages were read before it (the position in the log).
+    """
     path = Path(path)
     if not path.exists():
         raise BagError(f"{path}: no such bag")
+    ts = typestore()
+    ros1 = path.is_file() and path.suffix == ".bag"
+    k, last_t = 0, None
     try:
-        with AnyReader([path], default_typestore=typestore()) as reader:
+        with AnyReader([path], default_typestore=ts) as reader:
             conns = [c for c in reader.connections if topics is None or c.topic in topics]
             for conn, t, raw in reader.messages(connections=conns):
+                if ros1:
+                    raw = ts.ros1_to_cdr(raw, conn.msgtype)
+                k, last_t = k + 1, t
                 yield conn.topic, conn.msgtype, t, raw, conn
-    except (AnyReaderError, OSError, ValueError, KeyError) as exc:
-        raise BagError(f"{path}: {exc}") from None
+    except (AnyReaderError, OSError, ValueError, KeyError, SerdeError) as exc:
+        where = f" after {k} messages (last log time {last_t} ns)" if k else ""
+        raise _bag_error(path, exc, where) from None
 
 
 def read_blocks(path: str | Path, topics: list[str] | None = None) -> Iterator[tuple[str, Block]]:
@@ -119,13 +131,20 @@ def bag_info(path: str | Path) -> dict:
                                   if path.is_dir() else [path])]
         storage = "mcap" if any(f.endswith(".mcap") for f in files) else "sqlite3"
     except (AnyReaderError, OSError, ValueError, KeyError) as exc:
-        raise BagError(f"{path}: {exc}") from None
+        raise _bag_error(path, exc) from None
     total = sum(t["count"] for t in topics)
     empty = total == 0
     return {"path": str(path), "files": files, "storage": storage,
             "messages": total, "topics": sorted(topics, key=lambda t: t["topic"]),
             "start_ns": None if empty else int(start), "end_ns": None if empty else int(end),
             "duration_s": 0.0 if empty else (int(end) - int(start)) * 1e-9}
+
+
+def _bag_error(path: Path, exc: Exception, where: str = "") -> BagError:
+    """BagError naming the file, the position reached and, for a file, its size in bytes
+    (a truncated MCAP fails at its end: the offset is the file size)."""
+    size = f" [file of {path.stat().st_size} bytes]" if path.is_file() else ""
+    return BagError(f"{path}: {exc}{where}{size}")
 
 
 def _qos_text(qos) -> str:

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64
 from trackvib_msgs.msg import (AccelerationBlock, Alert as AlertMsg, CorrugationReport, PassBy,
                                SpectralPeak, Spectrum, TrackModelState)
 
-from ..core.pass_analysis import PassAnalyser, PassAnalysisConfig
+from ..core.pass_analysis import PassAnalyser, PassAnalysisConfig, verdict
 from ..core.pass_stream import PassStream
 from ..core.passby import PassbyConfig
 from ..core.spectra import WelchConfig
@@ -150,17 +150,11 @@ class CorrugationNode(ParamNode):
         mech = {"fixed_frequency": CorrugationReport.MECHANISM_FIXED_FREQUENCY,
                 "fixed_wavelength": CorrugationReport.MECHANISM_FIXED_WAVELENGTH}.get(
                     fx.mechanism, CorrugationReport.MECHANISM_UNKNOWN)
-        top = a.peaks[0] if a.peaks else None
-        verdict = ("baseline learning" if res.baseline_learning else
-                   ("corrugated" if risk.corrugated else "normal") +
-                   (f": {top.wavelength_m * 1e3:.0f} mm at {top.frequency_hz:.0f} Hz"
-                    + (f" near {top.nearest_resonance}" if top.nearest_resonance else "")
-                    if top else ""))
         msg = CorrugationReport(header=header(cp.end_ns), station_id=station, channel_id=ch.channel,
                                 pass_id=cp.pass_id, speed_m_s=float(res.speed_m_s),
                                 mechanism=mech, mechanism_confidence=float(fx.confidence),
                                 risk=float(risk.value), risk_terms=list(risk.terms),
-                                verdict=verdict)
+                                verdict=verdict(res, ch))
         msg.peaks = [SpectralPeak(frequency_hz=p.frequency_hz, width_hz=p.width_hz,
                                   level_db=p.level_db, snr_db=p.snr_db,
                                   wavelength_m=p.wavelength_m, polygon_order=p.polygon_order,

@@ -7,17 +7,15 @@ Subscribes ``accel`` (trackvib_msgs/AccelerationBlock) and each of ``imu_topics`
 """
 from __future__ import annotations
 
-import math
-import re
 
-import numpy as np
 from sensor_msgs.msg import Imu
 from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg
 
 from ..core.alerts import SEVERITY_OK, SEVERITY_WARNING, Alert
-from ..core.blocks import Axis, Block, Channel, Location
+from ..core.blocks import Block, Location
 from ..core.errors import InputError
 from ..core.faults import FaultConfig, FaultMonitor
+from ..core.imu import imu_block, imu_channel
 from ..io.messages import stamp_to_ns
 from .conversions import alert_to_msg, block_from_msg, block_to_msg
 from .params import ParamNode, ParamSpec
@@ -142,18 +140,14 @@ class IngestNode(ParamNode):
             self._flush_imu(topic, st)
 
     def _flush_imu(self, topic: str, st: dict) -> None:
-        stamps = np.asarray(st["stamps"], dtype=np.int64)
-        x = np.asarray(st["samples"], dtype=np.float32)
+        stamps, values = st["stamps"], st["samples"]
         st["samples"], st["stamps"] = [], []
-        dt = np.diff(stamps)
-        if dt.size == 0 or np.median(dt) <= 0:
+        try:
+            block = imu_block(self.p["station_id"], st["seq"], stamps, values,
+                              imu_channel(topic, self.p["imu_location"], self.p["imu_axis"]))
+        except InputError:
             self._observe(Alert("sensor_fault", SEVERITY_WARNING, topic, int(stamps[-1]),
                                 "Imu stamps do not increase", topic="timing_jitter"), True)
             return
-        rate = 1e9 / float(np.median(dt))
-        cid = re.sub(r"[^A-Za-z0-9_]+", "_", topic).strip("_") or "imu"
-        ch = Channel(cid, Location[self.p["imu_location"].upper()], Axis.VERTICAL
-                     if self.p["imu_axis"] == "z" else Axis.LATERAL, 0.0, math.nan, 0.0)
-        block = Block(self.p["station_id"], st["seq"], int(stamps[0]), rate, (ch,), x[None, :])
         st["seq"] += 1
         self.process(block)

@@ -1,0 +1,99 @@
+"""``trackvib analyze BAG... --out DIR [--topics ...] [--channel-map FILE] [--track T]``:
+the live suite's core run offline over recorded bags (trackvib blocks or sensor_msgs/Imu
+topics of bags recorded by others), streaming, one station at a time per bag. Writes
+``results.json`` and a self-contained ``report.html``; shows a progress bar on a terminal.
+A bag that cannot be read is reported (file and error) and the others are still analysed;
+the exit code is then 2."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from .. import __version__
+from ..core.station import StationAnalysis, StationConfig
+from ..io.bags import BagError, bag_info
+from ..io.records import station_blocks
+from ..io.report_html import write_report
+from ..io.tracks import load_track, load_yaml
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("analyze", help="offline analysis of bags: results.json + report.html")
+    p.add_argument("bags", nargs="+", help="bag folders, lone .mcap/.db3 or ROS 1 .bag files")
+    p.add_argument("--out", required=True, help="output folder (new or empty)")
+    p.add_argument("--topics", nargs="*", help="only these topics")
+    p.add_argument("--channel-map", help="YAML {imu topic: {id, location, axis, station}}")
+    p.add_argument("--track", default="metro-tangent-dtvi",
+                   help="track preset or YAML for the twin ('none': no model)")
+    p.add_argument("--speed-kmh", type=float, default=0.0,
+                   help="train speed for every pass (default: from the axle spacing)")
+    p.add_argument("--frame", type=float, default=1.0, help="spectrogram frame, s")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=run)
+
+
+class _Progress:
+    def __init__(self, name: str, total: int, enabled: bool):
+        self.name, self.total, self.enabled = name, max(1, total), enabled
+        self.last = -1
+
+    def __call__(self, k: int) -> None:
+        pct = min(100, 100 * k // self.total)
+        if self.enabled and pct != self.last:
+            self.last = pct
+            bar = "#" * (pct // 4)
+            print(f"\r{self.name[-40:]:40s} [{bar:25s}] {pct:3d}%", end="", file=sys.stderr,
+                  flush=True)
+
+    def done(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr)
+
+
+def run(args) -> int:
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()):
+        raise OSError(f"{out} exists and is not empty: choose another --out")
+    cmap = load_yaml(args.channel_map) if args.channel_map else None
+    track = None if args.track == "none" else load_track(args.track)
+    cfg = StationConfig(frame_s=args.frame, speed_m_s=args.speed_kmh / 3.6)
+    tty = sys.stderr.isatty() and not args.no_progress
+    stations: dict[str, StationAnalysis] = {}
+    bags, errors = [], []
+    t0 = time.monotonic()
+    for bag in args.bags:
+        try:
+            info = bag_info(bag)
+            prog = _Progress(bag, info["messages"], tty)
+            n_blocks = 0
+            for station, block in station_blocks(bag, args.topics, cmap, progress=prog):
+                if station not in stations:
+                    stations[station] = StationAnalysis(station, track, cfg)
+                stations[station].feed(block)
+                n_blocks += 1
+            prog.done()
+            bags.append({"file": str(bag), "messages": info["messages"], "blocks": n_blocks,
+                         "duration_s": round(info["duration_s"], 3)})
+            if n_blocks == 0:
+                errors.append({"file": str(bag), "error": "no AccelerationBlock or "
+                               "sensor_msgs/Imu messages could be read"})
+        except BagError as exc:
+            errors.append({"file": str(bag), "error": str(exc)})
+            print(f"\ntrackvib analyze: {exc} (going on with the other bags)", file=sys.stderr)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {"version": __version__, "bags": bags, "errors": errors,
+               "track": None if track is None else track.name,
+               "units": {"psd": "(m/s^2)^2/Hz", "levels": "dB re 1e-6 m/s^2",
+                         "stamps": "ns since the epoch of the recording clock"},
+               "stations": [s.result() for s in stations.values()],
+               "wall_time_s": round(time.monotonic() - t0, 2)}
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    write_report(out / "report.html", results)
+    n_pass = sum(len(s["passes"]) for s in results["stations"])
+    print(f"analysed {len(bags)} bag(s), {len(stations)} station(s), {n_pass} passes in "
+          f"{results['wall_time_s']} s: {out / 'results.json'}, {out / 'report.html'}")
+    for e in errors:
+        print(f"  could not read {e['file']}: {e['error']}", file=sys.stderr)
+    return 2 if errors else 0
