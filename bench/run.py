@@ -14,7 +14,7 @@ import platform
 import time
 from pathlib import Path
 
-BENCHES = ["conversion", "spectral", "track", "analytics", "suite"]
+BENCHES = ["conversion", "spectral", "track", "analytics", "simulator", "suite"]
 RESULTS = Path(__file__).parent / "results"
 
 

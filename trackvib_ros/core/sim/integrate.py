@@ -153,6 +153,7 @@ def integrate(model: FiniteTrack, sensor_dofs: list[int], dt_s: float, n_steps: 
         if nw:
             dofs, shape = model.rail_shape(xw[:, c0:c1].T)                # (steps, nw, 4)
             elem = _element(model, dofs)
+            moved = np.any(elem != np.vstack([current[None, :], elem[:-1]]), axis=1).tolist()
             nb = np.zeros((c1 - c0, nw, 4 * nw))
             for j in range(nw):
                 nb[:, j, 4 * j:4 * j + 4] = shape[:, j]
@@ -163,9 +164,10 @@ def integrate(model: FiniteTrack, sensor_dofs: list[int], dt_s: float, n_steps: 
         for k in range(c1 - c0):
             xp = p0 * x[0] + p1 * x[1] + g0 * f
             if nw:
-                for j in np.flatnonzero(elem[k] != current):
-                    phi16[4 * j:4 * j + 4] = model.phi[dofs[k, j]]
-                    current[j] = elem[k, j]
+                if moved[k]:       # a wheel entered a new element: gather its mode shapes
+                    for j in np.flatnonzero(elem[k] != current):
+                        phi16[4 * j:4 * j + 4] = model.phi[dofs[k, j]]
+                        current[j] = elem[k, j]
                 if fe is not None:
                     xp += g1 * fe[k]
                 xvp = vphi @ xv + vg0 @ u
