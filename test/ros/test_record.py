@@ -49,3 +49,60 @@ def test_record_a_live_topic(tmp_path, child_env, sig):
     assert summary.statistics.message_count == 20
     assert (out / "metadata.yaml").is_file()
     assert len(list(read_messages(mcap_file))) == 20   # the lone file reads too
+
+
+def test_sigkill_mid_recording_is_recoverable_within_the_stated_bound(tmp_path, child_env):
+    """Bound: everything received more than --chunk-flush (1 s) before the kill, and
+    everything but the open chunk (< 1 MiB), is in the recovered bag. Here the recorder got
+    all 20 blocks 3 s before SIGKILL, so all 20 must come back, byte for byte, in order."""
+    out = tmp_path / "rec"
+    topic = "/test/rec_kill"
+    rec = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "record", "-o",
+                            str(out), "--topics", topic, "--chunk-flush", "1.0"],
+                           env=child_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True)
+    time.sleep(2.0)
+    pub = subprocess.run([sys.executable, str(HELPER), topic, "20", "4", "4096", "5", "0.5"],
+                         env=child_env, timeout=90)
+    assert pub.returncode == 0
+    time.sleep(3.0)
+    rec.send_signal(signal.SIGKILL)
+    rec.communicate(timeout=30)
+    assert not (out / "metadata.yaml").exists()          # the writer really died
+    with pytest.raises(Exception):
+        list(read_messages(out))                          # not readable as it is
+    fixed = tmp_path / "fixed"
+    res = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "bag", "recover",
+                          str(out), str(fixed)], env=child_env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert "recovered 20 messages" in res.stdout
+    got = [b for _, b in read_blocks(fixed)]
+    assert got == make_blocks(20, 4, 4096, 5)
+    msgs = list(read_messages(fixed))
+    assert msgs[0][4].ext.offered_qos_profiles                       # QoS carried over
+
+
+def test_split_recording_by_size(tmp_path, child_env):
+    out = tmp_path / "split"
+    topic = "/test/rec_split"
+    rec = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "record", "-o",
+                            str(out), "--topics", topic, "--compression", "none",
+                            "--max-bag-size", "400000"], env=child_env,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    pub = subprocess.run([sys.executable, str(HELPER), topic, "30", "4", "4096", "6", "2"],
+                         env=child_env, timeout=90)
+    assert pub.returncode == 0
+    rec.send_signal(signal.SIGINT)
+    _, stderr = rec.communicate(timeout=30)
+    assert rec.returncode == 0, stderr
+    files = sorted(out.glob("*.mcap"))
+    assert len(files) >= 4 and files[0].name == "split_0.mcap"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]   # no part left open
+    assert [b for _, b in read_blocks(out)] == make_blocks(30, 4, 4096, 6)
+    total = 0
+    for f in files:
+        with open(f, "rb") as fh:
+            total += make_reader(fh).get_summary().statistics.message_count
+    assert total == 30

@@ -53,3 +53,81 @@ def test_replay_keeps_timing_and_publishes_clock(child_env, rate):
     assert abs(np.median(gaps) - 0.1 / rate) < 0.001
     assert clocks and clocks[0] >= BAG_T0 and clocks[-1] - clocks[0] >= 2.5
     assert all(b >= a for a, b in zip(clocks, clocks[1:]))
+
+
+def _latched_qos():
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    zero = QosTime(0, 0)
+    return Qos(history=QosHistory(1), depth=1, reliability=QosReliability(1),
+               durability=QosDurability(1), deadline=zero, lifespan=zero,
+               liveliness=QosLiveliness(1), liveliness_lease_duration=zero,
+               avoid_ros_namespace_conventions=False)
+
+
+def _make_bag(path, storage):
+    """3 s of 0.1 s blocks on /b/accel and one latched (transient local) Alert at t0."""
+    import numpy as np
+
+    from trackvib_ros.core.blocks import Block, Channel, Location
+    from trackvib_ros.io.bags import BagWriter
+    from trackvib_ros.io.messages import BLOCK_TYPE, block_to_rosbags
+    from trackvib_ros.io.typestore import typestore
+
+    ts = typestore()
+    alert_t = "trackvib_msgs/msg/Alert"
+    alert = ts.types[alert_t](
+        header=ts.types["std_msgs/msg/Header"](
+            stamp=ts.types["builtin_interfaces/msg/Time"](sec=1, nanosec=0), frame_id=""),
+        station_id="b", kind="resonance", severity=2, source="rail", condition="x",
+        reason="latched before the offset", pass_id=0, frequency_hz=1.0, wavelength_m=1.0,
+        speed_m_s=1.0, value=1.0, threshold=1.0, unit="", resonance="", band="")
+    t0 = 10**18
+    with BagWriter(path, storage=storage) as w:
+        w.add_topic("/b/accel", BLOCK_TYPE)
+        w.add_topic("/b/alerts", alert_t, [_latched_qos()])
+        w.write("/b/alerts", t0, bytes(ts.serialize_cdr(alert, alert_t)))
+        for k in range(31):
+            b = Block("b", k, t0 + k * 10**8, 2560.0, (Channel("r", Location.RAIL_FOOT),),
+                      np.zeros((1, 256), np.float32))
+            w.write("/b/accel", b.stamp_ns, bytes(ts.serialize_cdr(block_to_rosbags(b),
+                                                                  BLOCK_TYPE)))
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_replay_with_start_offset_keeps_latched_topics(tmp_path, child_env, storage):
+    """--start-offset 2 skips the first 2 s of blocks but still publishes the latched
+    (transient local) alert recorded before it, on a transient-local publisher: a
+    TRANSIENT_LOCAL subscriber (incompatible with a volatile publisher) receives it."""
+    from rclpy.qos import DurabilityPolicy
+    from trackvib_msgs.msg import Alert
+
+    bag = tmp_path / f"bag_{storage}"
+    _make_bag(bag, storage)
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t"])
+    node = rclpy.create_node("offset_probe", context=ctx)
+    blocks, alerts = [], []
+    node.create_subscription(AccelerationBlock, "/b/accel", blocks.append,
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(Alert, "/b/alerts", alerts.append, QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    ex = make_executor("single", ctx)
+    ex.add_node(node)
+    proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
+                             "--start-offset", "2.0", "--delay", "1.5"], env=child_env)
+    try:
+        deadline = time.monotonic() + 30
+        while proc.poll() is None and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.01)
+        for _ in range(50):
+            ex.spin_once(timeout_sec=0.01)
+    finally:
+        proc.wait(timeout=10)
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+    assert proc.returncode == 0
+    assert [b.sequence for b in blocks] == list(range(20, 31))   # t >= 2.0 s only
+    assert [a.reason for a in alerts] == ["latched before the offset"]

@@ -1,4 +1,5 @@
-"""``trackvib bag info BAG [--json]``: like ``ros2 bag info`` for MCAP and sqlite3 bags."""
+"""``trackvib bag info BAG [--json]``: like ``ros2 bag info`` for MCAP and sqlite3 bags.
+``trackvib bag recover IN OUT``: rebuild a bag whose writer died (see io/recover.py)."""
 from __future__ import annotations
 
 import json
@@ -8,9 +9,10 @@ from ..io.bags import bag_info
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("bag", help="bag tools (info)")
-    p.add_argument("action", choices=["info"])
+    p = sub.add_parser("bag", help="bag tools (info, recover)")
+    p.add_argument("action", choices=["info", "recover"])
     p.add_argument("bag", help="bag directory, lone .mcap or .db3")
+    p.add_argument("output", nargs="?", help="recover: the new bag folder")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -22,6 +24,21 @@ def _time(ns) -> str:
 
 
 def run(args) -> int:
+    if args.action == "recover":
+        from ..io.recover import recover
+        if not args.output:
+            raise ValueError("bag recover needs IN and OUT")
+        summary = recover(args.bag, args.output)
+        if args.json:
+            print(json.dumps(summary, indent=2))
+        else:
+            for f in summary["files"]:
+                print(f"{f['file']}: {f['messages']} messages"
+                      + (f" (stopped: {f['stopped']})" if f["stopped"] else ""))
+            for t, n in summary["skipped_types"].items():
+                print(f"skipped {n} messages of unknown type {t}")
+            print(f"recovered {summary['messages']} messages to {summary['output']}")
+        return 0
     info = bag_info(args.bag)
     if args.json:
         print(json.dumps(info, indent=2))

@@ -13,6 +13,12 @@ def add_parser(sub) -> None:
     sel.add_argument("--all", action="store_true", help="every topic (hidden ones excepted)")
     p.add_argument("--compression", choices=["zstd", "none"], default="zstd")
     p.add_argument("--discovery-period", type=float, default=0.5, help="s between topic scans")
+    p.add_argument("--max-bag-size", type=int, default=0, metavar="BYTES",
+                   help="start a new file of the bag at this size (0: never)")
+    p.add_argument("--max-bag-duration", type=float, default=0.0, metavar="S",
+                   help="start a new file after this much log time (0: never)")
+    p.add_argument("--chunk-flush", type=float, default=1.0, metavar="S",
+                   help="close and flush the open chunk at least this often (crash window)")
     p.set_defaults(func=run)
 
 
@@ -26,9 +32,13 @@ def run(args) -> int:
     node = rec = None
     try:
         node = rclpy.create_node("trackvib_record")
-        rec = Recorder(node, args.output, None if args.all else args.topics, args.compression)
+        rec = Recorder(node, args.output, None if args.all else args.topics, args.compression,
+                       max_bag_size_bytes=args.max_bag_size,
+                       max_bag_duration_s=args.max_bag_duration, chunk_flush_s=args.chunk_flush)
         rec.discover()
         node.create_timer(args.discovery_period, rec.discover)
+        if args.chunk_flush > 0:
+            node.create_timer(args.chunk_flush, rec.writer.flush)
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -7,8 +7,12 @@ Foxglove read, with the full message definitions embedded.
 """
 from __future__ import annotations
 
+import shutil
+import time
 from pathlib import Path
 from typing import Iterator
+
+import yaml
 
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -59,40 +63,174 @@ def read_blocks(path: str | Path, topics: list[str] | None = None) -> Iterator[t
 
 
 class BagWriter:
-    """Write serialised messages to a new rosbag2 bag directory (MCAP by default)."""
+    """Write serialised messages to a new rosbag2 bag directory (MCAP by default).
 
-    def __init__(self, path: str | Path, storage: str = "mcap", compression: str = "zstd"):
+    Crash safety: the file is flushed to the operating system after every MCAP chunk, and
+    a chunk is closed at least every ``chunk_flush_s`` seconds (wall clock) even when not
+    full (rosbags closes chunks at 1 MiB; ``flush()`` does it on demand, the recorder calls
+    it from a timer), so a SIGKILL loses at most the open chunk: the messages of the last
+    ``chunk_flush_s`` seconds and at most 1 MiB of them. (The flush
+    uses the rosbags MCAP writer's ``storage.bio``/``chunk``/``close_chunk``; when a rosbags
+    version lacks them the bound is rosbags' own.) ``trackvib bag recover`` rebuilds a bag
+    from what such a file holds.
+
+    Splitting: with ``max_bag_size_bytes`` or ``max_bag_duration_s`` the bag is written as
+    ``<name>_0.mcap``, ``<name>_1.mcap``... (a new file once the current one reaches the size,
+    or spans the duration in log time), with one metadata.yaml listing them, as rosbag2 does.
+    The file being written sits in a hidden ``.<name>_<k>/`` folder until it is complete.
+    """
+
+    def __init__(self, path: str | Path, storage: str = "mcap", compression: str = "zstd",
+                 max_bag_size_bytes: int = 0, max_bag_duration_s: float = 0.0,
+                 chunk_flush_s: float = 1.0):
         self.path = Path(path)
         if self.path.exists():
             raise BagError(f"{self.path}: exists already (a bag is never overwritten)")
-        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
-        if compression == "zstd":
-            self._writer.set_compression(CompressionMode.STORAGE if storage == "mcap"
-                                         else CompressionMode.FILE, CompressionFormat.ZSTD)
-        elif compression != "none":
+        if compression not in ("zstd", "none"):
             raise BagError(f"compression must be 'zstd' or 'none', got {compression!r}")
-        self._writer.open()
+        if max_bag_size_bytes < 0 or max_bag_duration_s < 0:
+            raise BagError("max bag size and duration must be >= 0 (0: no splitting)")
+        if (max_bag_size_bytes or max_bag_duration_s) and storage != "mcap":
+            raise BagError("splitting is supported for MCAP bags only")
+        self.plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        self.compression = compression
+        self.max_size = int(max_bag_size_bytes)
+        self.max_duration_ns = int(max_bag_duration_s * 1e9)
+        self.split = bool(self.max_size or self.max_duration_ns)
+        self.chunk_flush_s = chunk_flush_s
+        self._topics: dict[str, tuple] = {}
+        self._parts: list[dict] = []
+        self._writer = None
         self._conns: dict[str, object] = {}
         self.count = 0
+        if self.split:
+            self.path.mkdir(parents=True)
+        else:
+            self._open(self.path)
+
+    @property
+    def files(self) -> list[Path]:
+        return [self.path / p["path"] for p in self._parts]
+
+    def _open(self, where: Path) -> None:
+        w = Writer(where, version=9, storage_plugin=self.plugin)
+        if self.compression == "zstd":
+            w.set_compression(CompressionMode.STORAGE if self.plugin == StoragePlugin.MCAP
+                              else CompressionMode.FILE, CompressionFormat.ZSTD)
+        w.open()
+        self._writer, self._conns = w, {}
+        self._part_first_ns = None
+        self._chunks_seen = 0
+        self._chunk_t0 = time.monotonic()
+        for topic, (msgtype, qos) in self._topics.items():
+            self._connect(topic, msgtype, qos)
+
+    def _connect(self, topic: str, msgtype: str, qos) -> None:
+        self._conns[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=typestore(), offered_qos_profiles=list(qos))
 
     def add_topic(self, topic: str, msgtype: str, qos=()) -> None:
-        if topic not in self._conns:
-            self._conns[topic] = self._writer.add_connection(
-                topic, msgtype, typestore=typestore(), offered_qos_profiles=list(qos))
+        if topic not in self._topics:
+            self._topics[topic] = (msgtype, tuple(qos))
+            if self._writer is not None:
+                self._connect(topic, msgtype, qos)
 
     def write(self, topic: str, timestamp_ns: int, raw: bytes) -> None:
+        if self._writer is None:
+            self._open(self.path / f".{self.path.name}_{len(self._parts)}")
+        if topic not in self._conns:
+            raise BagError(f"{self.path}: topic {topic} was not added")
         self._writer.write(self._conns[topic], int(timestamp_ns), raw)
         self.count += 1
+        if self._part_first_ns is None:
+            self._part_first_ns = int(timestamp_ns)
+        self._flush_chunks()
+        if self.split and self._full(int(timestamp_ns)):
+            self._close_part()
+
+    def _flush_chunks(self) -> None:
+        st = getattr(self._writer, "storage", None)
+        bio, chunks = getattr(st, "bio", None), getattr(st, "chunks", None)
+        if bio is None or chunks is None:
+            return
+        if self.chunk_flush_s and time.monotonic() - self._chunk_t0 >= self.chunk_flush_s:
+            self.flush()
+        elif len(chunks) != self._chunks_seen:
+            self._chunks_seen = len(chunks)
+            bio.flush()
+
+    def flush(self) -> None:
+        """Close the open chunk (if it holds anything) and hand the file to the OS: after
+        this, everything written so far survives a SIGKILL (recoverable)."""
+        st = getattr(self._writer, "storage", None)
+        if st is None or getattr(st, "bio", None) is None:
+            return
+        if hasattr(st, "close_chunk") and st.chunk.bio.tell():
+            st.close_chunk()
+        st.bio.flush()
+        self._chunks_seen = len(st.chunks)
+        self._chunk_t0 = time.monotonic()
+
+    def _full(self, t_ns: int) -> bool:
+        st = getattr(self._writer, "storage", None)
+        size = st.bio.tell() + st.chunk.bio.tell() if getattr(st, "bio", None) is not None else 0
+        return (self.max_size and size >= self.max_size) or \
+            (self.max_duration_ns and t_ns - self._part_first_ns >= self.max_duration_ns)
+
+    def _close_part(self) -> None:
+        w, self._writer = self._writer, None
+        w.close()
+        tmp = Path(w.path)
+        name = f"{self.path.name}_{len(self._parts)}.mcap"
+        meta = yaml.safe_load((tmp / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        shutil.move(str(next(tmp.glob("*.mcap"))), self.path / name)
+        shutil.rmtree(tmp)
+        self._parts.append({"path": name, "meta": meta})
 
     def close(self) -> None:
-        self._writer.close()
+        if not self.split:
+            self._writer.close()
+            return
+        if self._writer is not None:
+            self._close_part()
+        (self.path / "metadata.yaml").write_text(yaml.safe_dump(
+            {"rosbag2_bagfile_information": _merged_metadata(self._parts, self._topics)},
+            sort_keys=False))
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _merged_metadata(parts: list[dict], topics: dict) -> dict:
+    """rosbag2 metadata (version 9) of a split bag from its files' own metadata."""
+    if not parts:
+        return {"version": 9, "storage_identifier": "mcap", "relative_file_paths": [],
+                "duration": {"nanoseconds": 0}, "starting_time": {"nanoseconds_since_epoch": 0},
+                "message_count": 0, "topics_with_message_count": [], "compression_format": "",
+                "compression_mode": "", "files": [], "custom_data": {}, "ros_distro": "jazzy"}
+    out = dict(parts[0]["meta"])
+    starts = [p["meta"]["starting_time"]["nanoseconds_since_epoch"] for p in parts]
+    ends = [s + p["meta"]["duration"]["nanoseconds"] for s, p in zip(starts, parts)]
+    counts: dict[str, dict] = {}
+    for p in parts:
+        for t in p["meta"]["topics_with_message_count"]:
+            name = t["topic_metadata"]["name"]
+            entry = counts.setdefault(name, {"topic_metadata": t["topic_metadata"],
+                                             "message_count": 0})
+            entry["message_count"] += t["message_count"]
+    out.update({
+        "relative_file_paths": [p["path"] for p in parts],
+        "starting_time": {"nanoseconds_since_epoch": min(starts)},
+        "duration": {"nanoseconds": max(ends) - min(starts)},
+        "message_count": sum(p["meta"]["message_count"] for p in parts),
+        "topics_with_message_count": list(counts.values()),
+        "files": [{"path": p["path"], "starting_time": p["meta"]["starting_time"],
+                   "duration": p["meta"]["duration"],
+                   "message_count": p["meta"]["message_count"]} for p in parts]})
+    return out
 
 
 def write_blocks(path: str | Path, topic: str, blocks, compression: str = "zstd") -> int:

@@ -5,7 +5,9 @@ subscribed with a QoS compatible with its publishers (reliable only if every pub
 reliable; transient local if every publisher is, so latched state is caught), and the
 offered QoS profiles are stored in the bag's metadata as rosbag2 does. Log time is the
 node clock at reception (sim time under use_sim_time). Messages are written as received,
-byte for byte; the file is closed cleanly on shutdown (SIGINT, SIGTERM).
+byte for byte; the file is closed cleanly on shutdown (SIGINT, SIGTERM), flushed after
+every chunk (a SIGKILL loses at most the open chunk: ``trackvib bag recover``), and split
+into several files by size or duration on request (see io.bags.BagWriter).
 """
 from __future__ import annotations
 
@@ -39,11 +41,11 @@ class Recorder:
     """Records into ``path`` from ``node``; call ``discover()`` periodically, ``close()`` at the end."""
 
     def __init__(self, node: Node, path, topics: list[str] | None = None,
-                 compression: str = "zstd", depth: int = 1000) -> None:
+                 compression: str = "zstd", depth: int = 1000, **writer_options) -> None:
         self.node = node
         self.topics = set(topics) if topics else None
         self.depth = depth
-        self.writer = BagWriter(path, compression=compression)
+        self.writer = BagWriter(path, compression=compression, **writer_options)
         self.subscriptions = {}
         self.skipped: set[str] = set()
         self.received = 0
