@@ -14,7 +14,7 @@ import platform
 import time
 from pathlib import Path
 
-BENCHES = ["conversion", "spectral", "track", "analytics", "simulator", "suite"]
+BENCHES = ["conversion", "spectral", "track", "analytics", "simulator", "recording", "suite"]
 RESULTS = Path(__file__).parent / "results"
 
 
