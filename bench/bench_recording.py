@@ -20,32 +20,8 @@ import numpy as np
 
 from .harness import Row
 
-PUBLISHER = r"""
-import sys, time, numpy as np, rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from trackvib_msgs.msg import AccelerationBlock
-from trackvib_ros.core.blocks import Block, Channel, Location
-from trackvib_ros.ros.conversions import block_to_msg
-topic, n = sys.argv[1], int(sys.argv[2])
-rclpy.init()
-node = rclpy.create_node("rec_bench_pub")
-pub = node.create_publisher(AccelerationBlock, topic,
-                            QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE))
-ch = tuple(Channel(f"c{k}", Location.RAIL_FOOT) for k in range(32))
-x = np.random.default_rng(0).standard_normal((32, 1600)).astype(np.float32)
-msgs = [block_to_msg(Block("b", k, 10**18 + k * 10**8, 16000.0, ch, x)) for k in range(n)]
-t0 = time.monotonic()
-while pub.get_subscription_count() == 0 and time.monotonic() - t0 < 30:
-    time.sleep(0.05)
-time.sleep(0.5)
-for m in msgs:
-    pub.publish(m)
-t0 = time.monotonic()
-while pub.get_subscription_count() > 0 and time.monotonic() - t0 < 60:
-    time.sleep(0.05)
-node.destroy_node()
-rclpy.try_shutdown()
-"""
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def _raw_block() -> bytes:
@@ -99,7 +75,8 @@ def _live(path: Path, n: int) -> tuple[float, int]:
     rec = Recorder(node, path, [topic], "none", depth=200)
     ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
-    proc = subprocess.Popen([sys.executable, "-c", PUBLISHER, topic, str(n)], env=os.environ)
+    proc = subprocess.Popen([sys.executable, "-m", "bench.publisher", topic, str(n), "32",
+                             "1600", "0", "200"], env=os.environ, cwd=ROOT)
     first = last = None
     try:
         deadline = time.monotonic() + 120

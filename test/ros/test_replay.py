@@ -116,7 +116,7 @@ def test_replay_with_start_offset_keeps_latched_topics(tmp_path, child_env, stor
     ex = make_executor("single", ctx)
     ex.add_node(node)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
-                             "--start-offset", "2.0", "--delay", "1.5"], env=child_env)
+                             "--start-offset", "2.0", "--delay", "3.0"], env=child_env)
     try:
         deadline = time.monotonic() + 30
         while proc.poll() is None and time.monotonic() < deadline:
