@@ -106,3 +106,38 @@ def test_split_recording_by_size(tmp_path, child_env):
         with open(f, "rb") as fh:
             total += make_reader(fh).get_summary().statistics.message_count
     assert total == 30
+
+
+def test_full_disk_stops_the_recorder_cleanly_and_keeps_what_was_flushed(tmp_path, child_env):
+    """A file-size limit (RLIMIT_FSIZE, the same EFBIG/ENOSPC path as a full disk) hit
+    mid-recording: the recorder reports it, stops (exit 1, no traceback), and every chunk
+    flushed before the error comes back with `bag recover`, byte for byte, in order."""
+    import resource
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1_500_000, 1_500_000))
+
+    out = tmp_path / "rec"
+    topic = "/test/rec_full"
+    rec = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "record", "-o",
+                            str(out), "--topics", topic, "--compression", "none"],
+                           env=child_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True, preexec_fn=limit)
+    time.sleep(2.0)
+    pub = subprocess.run([sys.executable, str(HELPER), topic, "40", "4", "4096", "7", "2"],
+                         env=child_env, timeout=90)
+    assert pub.returncode == 0
+    stdout, stderr = rec.communicate(timeout=30)     # it stops by itself
+    assert rec.returncode == 1, stderr
+    assert "recording stopped after" in stderr and "Traceback" not in stderr
+    assert "File too large" in stderr
+    fixed = tmp_path / "fixed"
+    res = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "bag", "recover",
+                          str(out), str(fixed)], env=child_env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 0, res.stderr
+    got = [b for _, b in read_blocks(fixed)]
+    want = make_blocks(40, 4, 4096, 7)
+    # 65.6 KB blocks, 1.5 MB limit: at least the chunks flushed before it (>= 16 blocks)
+    assert 16 <= len(got) < 40 and got == want[:len(got)]

@@ -38,16 +38,27 @@ def run(args) -> int:
         rec.discover()
         node.create_timer(args.discovery_period, rec.discover)
         if args.chunk_flush > 0:
-            node.create_timer(args.chunk_flush, rec.writer.flush)
-        rclpy.spin(node)
+            node.create_timer(args.chunk_flush, lambda: rec.failed or rec.writer.flush())
+        while rclpy.ok() and rec.failed is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except OSError as exc:              # a flush that failed (disk full)
+        rec.failed = rec.failed or exc
     finally:
         if rec is not None:
-            rec.close()
+            try:
+                rec.close()
+            except OSError as exc:
+                print(f"trackvib record: could not close {args.output} ({exc}); every chunk "
+                      f"written before the error is kept: trackvib bag recover "
+                      f"{args.output} NEW", file=sys.stderr, flush=True)
+            if rec.failed is not None:
+                print(f"trackvib record: recording stopped after {rec.received} messages: "
+                      f"{rec.failed}", file=sys.stderr, flush=True)
             print(f"recorded {rec.received} messages on {len(rec.subscriptions)} topics to "
                   f"{args.output}", flush=True)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if rec is not None and rec.failed is not None else 0

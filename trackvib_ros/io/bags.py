@@ -14,9 +14,8 @@ from typing import Iterator
 
 import yaml
 
-from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.serde import SerdeError
 from rosbags.rosbag2.writer import CompressionFormat, CompressionMode
 
 from ..core.blocks import Block
@@ -49,7 +48,9 @@ def read_messages(path: str | Path, topics: list[str] | None = None) -> Iterator
                     raw = ts.ros1_to_cdr(raw, conn.msgtype)
                 k, last_t = k + 1, t
                 yield conn.topic, conn.msgtype, t, raw, conn
-    except (AnyReaderError, OSError, ValueError, KeyError, SerdeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - corrupt input may fail anywhere in a reader
+        # (MemoryError from a corrupt record length, struct/zstd errors...): fuzzed in
+        # test/property; all of it is a BagError naming the file
         where = f" after {k} messages (last log time {last_t} ns)" if k else ""
         raise _bag_error(path, exc, where) from None
 
@@ -268,7 +269,7 @@ def bag_info(path: str | Path) -> dict:
         files = [str(f) for f in (sorted(path.glob("*.mcap")) + sorted(path.glob("*.db3"))
                                   if path.is_dir() else [path])]
         storage = "mcap" if any(f.endswith(".mcap") for f in files) else "sqlite3"
-    except (AnyReaderError, OSError, ValueError, KeyError) as exc:
+    except Exception as exc:  # noqa: BLE001 - see read_messages
         raise _bag_error(path, exc) from None
     total = sum(t["count"] for t in topics)
     empty = total == 0
@@ -282,7 +283,10 @@ def _bag_error(path: Path, exc: Exception, where: str = "") -> BagError:
     """BagError naming the file, the position reached and, for a file, its size in bytes
     (a truncated MCAP fails at its end: the offset is the file size)."""
     size = f" [file of {path.stat().st_size} bytes]" if path.is_file() else ""
-    return BagError(f"{path}: {exc}{where}{size}")
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, MemoryError):
+        text = "corrupt record (a length field asks for more memory than exists)"
+    return BagError(f"{path}: {text}{where}{size}")
 
 
 def _qos_text(qos) -> str:

@@ -22,9 +22,15 @@ def stamp_to_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+INT32_MAX = 2**31 - 1
+
+
 def ns_to_sec_nanosec(ns: int) -> tuple[int, int]:
-    """Integer ns -> (sec, nanosec) with 0 <= nanosec < 1e9."""
+    """Integer ns -> (sec, nanosec) with 0 <= nanosec < 1e9. builtin_interfaces/Time holds
+    sec as int32: stamps outside 1901-2038 raise InputError (found by the property tests)."""
     sec, nanosec = divmod(int(ns), 1_000_000_000)
+    if not -INT32_MAX - 1 <= sec <= INT32_MAX:
+        raise InputError(f"stamp {ns} ns does not fit builtin_interfaces/Time (int32 seconds)")
     return sec, nanosec
 
 

@@ -49,8 +49,11 @@ class Recorder:
         self.subscriptions = {}
         self.skipped: set[str] = set()
         self.received = 0
+        self.failed: OSError | None = None      # the write error that stopped recording
 
     def discover(self) -> None:
+        if self.failed is not None:
+            return
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subscriptions or topic in self.skipped:
                 continue
@@ -77,8 +80,23 @@ class Recorder:
                 cls, topic, lambda raw, t=topic: self._write(t, raw), qos, raw=True)
 
     def _write(self, topic: str, raw: bytes) -> None:
-        self.writer.write(topic, self.node.get_clock().now().nanoseconds, raw)
+        if self.failed is not None:
+            return
+        try:
+            self.writer.write(topic, self.node.get_clock().now().nanoseconds, raw)
+        except OSError as exc:          # disk full, file size limit, I/O error
+            self.failed = exc
+            for sub in self.subscriptions.values():
+                self.node.destroy_subscription(sub)
+            self.node.get_logger().error(f"recording stopped: {exc}")
+            return
         self.received += 1
 
     def close(self) -> None:
-        self.writer.close()
+        """Close the bag. After a write error the summary may not fit either: then the
+        file is left as flushed (every chunk before the error) for ``bag recover``."""
+        try:
+            self.writer.close()
+        except OSError as exc:
+            self.failed = self.failed or exc
+            raise
