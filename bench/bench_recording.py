@@ -80,7 +80,8 @@ def _live(path: Path, n: int) -> tuple[float, int]:
     first = last = None
     try:
         deadline = time.monotonic() + 120
-        while rec.received < n and time.monotonic() < deadline and proc.poll() is None:
+        while rec.received < n and time.monotonic() < deadline and proc.poll() is None \
+                and not (last and time.monotonic() - last > 2.0):   # the stream has ended
             if not rec.subscriptions:
                 rec.discover()
             before = rec.received
@@ -114,7 +115,8 @@ def run(quick: bool) -> list[Row]:
                 acc.append(fn(tmp / f"{fn.__name__}{k}", raw, n))
                 shutil.rmtree(tmp / f"{fn.__name__}{k}")
         bare, ours = min(bare), min(ours)
-        live, got = _live(tmp / "live", 2000)
+        n_live = 500 if quick else 2000
+        live, got = _live(tmp / "live", n_live)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     base = n * mb / bare
@@ -124,7 +126,7 @@ def run(quick: bool) -> list[Row]:
             Row("recording", f"BagWriter alone, {case}: messages", n / ours, "messages/s",
                 "bare rosbags Writer", n / bare),
             Row("recording", f"live recorder (DDS from another process, publisher faster "
-                f"than it takes, keep-last 200), {len(raw) / 1e3:.0f} KB blocks: {got} of 2000 "
+                f"than it takes, keep-last 200), {len(raw) / 1e3:.0f} KB blocks: {got} of {n_live} "
                 "taken", got * mb / live, "MB/s", "bare rosbags Writer", base),
             Row("recording", "live recorder: messages", got / live, "messages/s",
                 "bare rosbags Writer", n / bare)]

@@ -30,7 +30,16 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single") -> dict:
+def _rss_kb(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    return -1
+
+
+def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single",
+               rss_every_s: float = 0.0) -> dict:
+    """One run; with ``rss_every_s`` the suite process's resident memory is sampled (kB)."""
     import rclpy
 
     from trackvib_msgs.msg import AccelerationBlock, CorrugationReport
@@ -81,7 +90,11 @@ def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single") -
         cpu0, wall0 = _cpu_s(suite.pid), time.monotonic()
         n_blocks = int(round(seconds / block_s))
         start = time.monotonic()
+        rss, next_rss = [], start
         for k in range(n_blocks):
+            if rss_every_s and time.monotonic() >= next_rss:
+                rss.append((round(time.monotonic() - start, 1), _rss_kb(suite.pid)))
+                next_rss += rss_every_s
             i = (k * n_blk) % pattern.shape[1]
             stamp = 1_700_000_000_000_000_000 + round(k * n_blk * 1e9 / fs)
             b = Block("bench", k, stamp, fs, chans, pattern[:, i:i + n_blk])
@@ -115,7 +128,7 @@ def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single") -
             "received": got, "lost": n_blocks - got, "cores": (cpu1 - cpu0) / (wall1 - wall0),
             "latency_median_s": float(np.median(lat)) if lat else float("nan"),
             "latency_p99_s": float(np.percentile(lat, 99)) if lat else float("nan"),
-            "reports": len(reports)}
+            "reports": len(reports), "rss_kb": rss}
 
 
 def run(quick: bool) -> list[Row]:

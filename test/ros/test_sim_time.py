@@ -42,3 +42,42 @@ def test_diagnostics_follow_the_clock_topic():
     stamps = [d.header.stamp.sec for d in got]
     assert stamps and all(1000 <= s <= 1005 for s in stamps)
     assert max(stamps) >= 1002
+
+
+def test_clock_jumps_back_and_forth_keep_the_node_alive():
+    """/clock jumps back 900 s, then forward 10 000 s: no crash, and the diagnostics
+    follow the clock after each jump (rclpy resets the timers on a backward jump)."""
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t"])
+    node = AlertsNode(namespace="/trackvib/simjump", context=ctx,
+                      parameter_overrides=[Parameter("use_sim_time", value=True),
+                                           Parameter("diagnostics_period_s", value=0.1)])
+    probe = rclpy.create_node("probe_jump", context=ctx)
+    clock_pub = probe.create_publisher(Clock, "/clock", 10)
+    got = []
+    probe.create_subscription(DiagnosticArray, "/diagnostics", got.append, 10)
+    ex = make_executor("single", ctx)
+    ex.add_node(node)
+    ex.add_node(probe)
+    phases = [(1000, 1003), (100, 103), (10100, 10103)]
+    seen = []
+    try:
+        for start, stop in phases:
+            got.clear()
+            sim = start
+            deadline = time.monotonic() + 15
+            while time.monotonic() < deadline and not any(d.header.stamp.sec >= stop - 1
+                                                          for d in got):
+                clock_pub.publish(Clock(clock=Time(sec=sim, nanosec=0)))
+                for _ in range(5):
+                    ex.spin_once(timeout_sec=0.02)
+                sim = min(sim + 1, stop)
+            seen.append(sorted({d.header.stamp.sec for d in got}))
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        probe.destroy_node()
+        ctx.try_shutdown()
+    for (start, stop), stamps in zip(phases, seen):
+        after = [s for s in stamps if s >= start]
+        assert after and max(after) >= stop - 1 and max(after) <= stop, (start, stamps)

@@ -8,7 +8,9 @@ Subscribes ``accel`` (trackvib_msgs/AccelerationBlock) and each of ``imu_topics`
 from __future__ import annotations
 
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import Imu
+from std_msgs.msg import Header
 from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg
 
 from ..core.alerts import SEVERITY_OK, SEVERITY_WARNING, Alert
@@ -49,6 +51,8 @@ SPECS = [
               choices=("x", "y", "z"), read_only=True),
     ParamSpec("imu_location", "sleeper", "Location of the Imu channels.", check=_location_check,
               read_only=True),
+    ParamSpec("diagnostics_period_s", 1.0, "Interval of the ingest counters on /diagnostics "
+              "(node clock), s.", 0.05, 3600.0, read_only=True),
 ]
 
 
@@ -64,6 +68,9 @@ class IngestNode(ParamNode):
         self.pub_blocks = self.create_publisher(AccelerationBlock, "blocks", qos)
         self.pub_obs = self.create_publisher(AlertMsg, "observations", events_qos())
         self.create_subscription(AccelerationBlock, "accel", self.on_block, qos)
+        self.blocks_in = 0
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(self.p["diagnostics_period_s"], self.publish_diagnostics)
         self.imu = {}
         for topic in [t for t in self.p["imu_topics"] if t]:
             self.imu[topic] = {"samples": [], "stamps": [], "seq": 0}
@@ -80,7 +87,23 @@ class IngestNode(ParamNode):
                            dead_after_s=self.p["dead_after_s"])
 
     # --- native blocks ---------------------------------------------------------------
+    def publish_diagnostics(self) -> None:
+        """Counters of what ingest took and rejected: one status per station."""
+        status = []
+        for station, mon in sorted(self.monitors.items()):
+            st = DiagnosticStatus(name=f"trackvib/{station}/ingest", hardware_id=station,
+                                  level=DiagnosticStatus.OK, message="counters")
+            st.values = [KeyValue(key="blocks_in", value=str(self.blocks_in)),
+                         KeyValue(key="blocks_out", value=str(self.blocks_out)),
+                         KeyValue(key="rejected_malformed", value=str(self.rejected_malformed))]
+            st.values += [KeyValue(key=k, value=str(v)) for k, v in mon.counts.items()]
+            status.append(st)
+        if status:
+            self.pub_diag.publish(DiagnosticArray(
+                header=Header(stamp=self.get_clock().now().to_msg()), status=status))
+
     def on_block(self, msg: AccelerationBlock) -> None:
+        self.blocks_in += 1
         try:
             block = block_from_msg(msg)
         except InputError as exc:

@@ -1,0 +1,13 @@
+"""Child process: publish part 'a' or 'b' of fault_plan (see there)."""
+import sys
+import time
+
+from child_publisher import publish_all
+from fault_plan import plan
+
+from trackvib_msgs.msg import AccelerationBlock
+
+if __name__ == "__main__":
+    part = sys.argv[2]
+    publish_all(f"fault_publisher_{part}", AccelerationBlock, sys.argv[1],
+                [m for _, m in plan(part)], pause=lambda k: time.sleep(0.004))

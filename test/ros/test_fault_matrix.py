@@ -1,0 +1,116 @@
+"""Fault injection across processes: every fault of helpers/fault_plan.py is sent to the live
+suite in one scripted stream (a publisher process that dies half-way and a second one that
+takes over). For each fault: the expected sensor alert is raised at the faulty message, the
+healthy rail channel keeps flowing, nothing crashes, and the ingest counters on /diagnostics
+count the rejection. The observed outcomes are written to docs/fault_table.md, which the
+README quotes (test_readme_quotes_the_fault_table keeps them equal)."""
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from trackvib_msgs.msg import AccelerationBlock, Alert  # noqa: E402
+
+from trackvib_ros.ros.suite import make_executor, make_suite  # noqa: E402
+
+HELPERS = Path(__file__).parent / "helpers"
+sys.path.insert(0, str(HELPERS))
+from fault_plan import FAULTS, STATION, fault_stamps  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+TABLE = ROOT / "docs" / "fault_table.md"
+NS = "/trackvib/fault_station"
+
+
+def stamp(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+@pytest.mark.slow
+def test_fault_matrix(tmp_path, child_env):
+    cfg = {"reliable": True, "queue_depth": 2000, "station_id": STATION, "hop_s": 1.0,
+           "diagnostics_period_s": 0.5}
+    pfile = tmp_path / "params.yaml"
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t", "--ros-args", "--params-file", str(pfile)])
+    nodes = make_suite(NS, context=ctx)
+    probe = rclpy.create_node("fault_probe", context=ctx)
+    rel = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+    obs, alerts, blocks, diag = [], [], [], []
+    probe.create_subscription(Alert, f"{NS}/observations", obs.append, rel)
+    probe.create_subscription(Alert, f"{NS}/alerts", alerts.append, QoSProfile(
+        depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    probe.create_subscription(AccelerationBlock, f"{NS}/blocks",
+                              lambda m: blocks.append((stamp(m), [c.id for c in m.channels])),
+                              rel)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", diag.append, rel)
+    ex = make_executor("single", ctx)
+    for n in [*nodes, probe]:
+        ex.add_node(n)
+
+    def spin_while(proc, extra_s=1.0):
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.02)
+        end = time.monotonic() + extra_s
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.02)
+        return proc.wait(timeout=10)
+
+    try:
+        for part, pause in (("a", 3.0), ("b", 1.5)):
+            proc = subprocess.Popen([sys.executable, str(HELPERS / "publish_fault_plan.py"),
+                                     f"{NS}/accel", part], env=child_env)
+            assert spin_while(proc, pause) == 0           # the publisher died / came back
+        ingest = nodes[0]
+        counts = dict(ingest.monitors[STATION].counts)
+        counts["malformed"] = ingest.rejected_malformed
+    finally:
+        ex.shutdown()
+        for n in [*nodes, probe]:
+            n.destroy_node()
+        ctx.try_shutdown()
+
+    stamps = fault_stamps()
+    last_diag = {kv.key: kv.value for d in diag for s in d.status
+                 if s.name == f"trackvib/{STATION}/ingest" for kv in s.values}
+    rows = []
+    key = {"malformed": "rejected_malformed"}
+    for name, how, expected in FAULTS:
+        t = stamps[name]
+        seen = sorted({(o.source, o.condition) for o in obs
+                       if o.kind == "sensor_fault" and o.severity > 0 and stamp(o) == t})
+        raised = sorted({(a.source, a.condition) for a in alerts
+                         if a.kind == "sensor_fault" and a.severity > 0 and stamp(a) == t})
+        flowing = any(s > t and "rail_mid" in ids for s, ids in blocks)
+        if expected is None:
+            assert not seen, (name, seen)
+        else:
+            assert expected in seen and expected in raised, (name, seen, raised)
+            assert counts[expected[1]] >= 1 and int(last_diag[key.get(expected[1],
+                                                                     expected[1])]) >= 1
+        assert flowing, name
+        outcome = ", ".join(f"{c} on {s}" for s, c in raised) or "accepted, no alert"
+        rows.append(f"| {name} | {how} | {outcome} | yes | "
+                    + (f"{key.get(expected[1], expected[1])} = "
+                       f"{last_diag[key.get(expected[1], expected[1])]}" if expected else "-")
+                    + " |")
+    TABLE.parent.mkdir(exist_ok=True)
+    TABLE.write_text("| injected fault | how | alert raised (condition on source) | healthy "
+                     "rail kept flowing | ingest counter on /diagnostics |\n"
+                     "|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
+
+
+def test_readme_quotes_the_fault_table():
+    table = TABLE.read_text().strip().splitlines()
+    readme = (ROOT / "README.md").read_text().splitlines()
+    start = readme.index(table[0])
+    assert readme[start:start + len(table)] == table
