@@ -30,6 +30,7 @@ setup(
             "trackvib_corrugation = trackvib_ros.ros.suite:corrugation_main",
             "trackvib_twin = trackvib_ros.ros.suite:twin_main",
             "trackvib_alerts = trackvib_ros.ros.suite:alerts_main",
+            "trackvib_network = trackvib_ros.ros.suite:network_main",
         ],
     },
 )

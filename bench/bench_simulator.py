@@ -4,7 +4,6 @@ against the same core run on the same samples already in memory, with a bare ros
 of the file quoted alongside."""
 from __future__ import annotations
 
-import tempfile
 import time
 from pathlib import Path
 

@@ -25,6 +25,7 @@ VERBS = {
     "msgs": "trackvib_ros.cli.msgs",
     "simulate": "trackvib_ros.cli.simulate",
     "analyze": "trackvib_ros.cli.analyze",
+    "network": "trackvib_ros.cli.network",
 }
 
 

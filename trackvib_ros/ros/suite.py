@@ -107,3 +107,8 @@ def twin_main() -> int:
 
 def alerts_main() -> int:
     return run_node(AlertsNode)
+
+
+def network_main() -> int:
+    from .network import NetworkNode
+    return run_node(NetworkNode)

@@ -1,0 +1,119 @@
+"""The network view: one record per station, fed with what each station publishes.
+
+Trends are least-squares slopes of the last ``trend_points`` values against time (per day),
+NaN with fewer than three points or a span under a second. Alerts are kept raised until the
+station clears them (severity 0 for the same kind/source/condition).
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+SENSOR_FAULT = "sensor_fault"
+DAY_S = 86400.0
+
+
+def slope_per_day(points) -> float:
+    """d(value)/dt in value units per day from (stamp ns, value) points (NaN if too few)."""
+    pts = [(t, v) for t, v in points if math.isfinite(v)]
+    if len(pts) < 3:
+        return math.nan
+    t = np.array([p[0] for p in pts], float) * 1e-9
+    if t.max() - t.min() < 1.0:
+        return math.nan
+    v = np.array([p[1] for p in pts], float)
+    return float(np.polyfit((t - t[0]) / DAY_S, v, 1)[0])
+
+
+@dataclass
+class Site:
+    station_id: str
+    trend_points: int = 20
+    last_seen_ns: int = 0
+    passes: int = 0
+    last_pass_id: int = 0
+    last_pass_end_ns: int = 0
+    last_pass_speed_m_s: float = math.nan
+    risk: deque = field(default_factory=deque)          # (stamp, risk) per pass
+    pad: deque = field(default_factory=deque)           # (stamp, pad stiffness N/m)
+    alerts: dict = field(default_factory=dict)          # (kind, source, condition) -> severity
+    _pass_risk: dict = field(default_factory=dict)      # pass id -> (stamp, max risk)
+
+    def seen(self, stamp_ns: int) -> None:
+        self.last_seen_ns = max(self.last_seen_ns, stamp_ns)
+
+    def on_pass(self, pass_id: int, end_ns: int, speed_m_s: float) -> None:
+        self.seen(end_ns)
+        self.passes += 1
+        self.last_pass_id, self.last_pass_end_ns = pass_id, end_ns
+        self.last_pass_speed_m_s = speed_m_s
+
+    def on_report(self, pass_id: int, stamp_ns: int, risk: float) -> None:
+        self.seen(stamp_ns)
+        old = self._pass_risk.get(pass_id)
+        self._pass_risk[pass_id] = (stamp_ns, max(risk, old[1]) if old else risk)
+        while len(self._pass_risk) > self.trend_points:
+            self._pass_risk.pop(next(iter(self._pass_risk)))
+        self.risk = deque(sorted(self._pass_risk.values()), maxlen=self.trend_points)
+
+    def on_model(self, stamp_ns: int, parameters: dict) -> None:
+        self.seen(stamp_ns)
+        k = parameters.get("support.pad_stiffness_n_m")
+        if k is not None and math.isfinite(k) and (not self.pad or self.pad[-1][0] != stamp_ns):
+            self.pad.append((stamp_ns, k))
+            while len(self.pad) > self.trend_points:
+                self.pad.popleft()
+
+    def on_alert(self, kind: str, source: str, condition: str, severity: int,
+                 stamp_ns: int) -> None:
+        self.seen(stamp_ns)
+        key = (kind, source, condition)
+        if severity > 0:
+            self.alerts[key] = severity
+        else:
+            self.alerts.pop(key, None)
+
+    @property
+    def corrugation_risk(self) -> float:
+        return self.risk[-1][1] if self.risk else math.nan
+
+    @property
+    def pad_stiffness_n_m(self) -> float:
+        return self.pad[-1][1] if self.pad else math.nan
+
+    @property
+    def sensor_health(self) -> int:
+        return max((s for (k, _, _), s in self.alerts.items() if k == SENSOR_FAULT), default=0)
+
+    @property
+    def worst_severity(self) -> int:
+        return max(self.alerts.values(), default=0)
+
+    def summary(self) -> dict:
+        return {"station_id": self.station_id, "last_seen_ns": self.last_seen_ns,
+                "passes": self.passes, "last_pass_id": self.last_pass_id,
+                "last_pass_end_ns": self.last_pass_end_ns,
+                "last_pass_speed_m_s": self.last_pass_speed_m_s,
+                "corrugation_risk": self.corrugation_risk,
+                "corrugation_risk_trend_per_day": slope_per_day(self.risk),
+                "pad_stiffness_n_m": self.pad_stiffness_n_m,
+                "pad_stiffness_trend_n_m_per_day": slope_per_day(self.pad),
+                "sensor_health": self.sensor_health, "worst_severity": self.worst_severity,
+                "active_alerts": sorted("/".join(k) for k in self.alerts)}
+
+
+class SiteTable:
+    def __init__(self, trend_points: int = 20):
+        self.trend_points = trend_points
+        self.sites: dict[str, Site] = {}
+
+    def site(self, station_id: str) -> Site:
+        if station_id not in self.sites:
+            self.sites[station_id] = Site(station_id, self.trend_points)
+        return self.sites[station_id]
+
+    def summaries(self) -> list[dict]:
+        return [self.sites[k].summary() for k in sorted(self.sites)]

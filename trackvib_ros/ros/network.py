@@ -1,0 +1,119 @@
+"""network: the control-room view over many stations on one ROS domain.
+
+Discovers stations by topic name every ``discovery_period_s``: ``<prefix>/<station>/alerts``
+(trackvib_msgs/Alert, transient local: raised alerts are caught late), ``/passby``,
+``/corrugation`` and ``/model_state``. Keeps a per-station table (core.network: last pass,
+corrugation-risk trend, pad-stiffness trend, sensor health, raised alerts) and publishes,
+every ``summary_period_s``, ``network/summary`` (NetworkSummary, reliable + transient
+local) and one /diagnostics status per station.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from std_msgs.msg import Header
+from trackvib_msgs.msg import (Alert, CorrugationReport, NetworkSummary, PassBy, SiteStatus,
+                               TrackModelState)
+
+from ..core.network import SiteTable
+from ..io.messages import stamp_to_ns
+from .conversions import ns_to_time
+from .params import ParamNode, ParamSpec
+from .qos import events_qos, latched_qos
+
+LEVEL = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.OK, 2: DiagnosticStatus.WARN,
+         3: DiagnosticStatus.ERROR}
+TOPICS = {"alerts": ("trackvib_msgs/msg/Alert", Alert, True),
+          "passby": ("trackvib_msgs/msg/PassBy", PassBy, False),
+          "corrugation": ("trackvib_msgs/msg/CorrugationReport", CorrugationReport, False),
+          "model_state": ("trackvib_msgs/msg/TrackModelState", TrackModelState, True)}
+
+SPECS = [
+    ParamSpec("prefix", "/trackvib", "Namespace prefix of the stations: topics "
+              "<prefix>/<station>/alerts etc.", read_only=True,
+              check=lambda v: None if v.startswith("/") else "must start with '/'"),
+    ParamSpec("discovery_period_s", 1.0, "Interval between topic scans, s.", 0.05, 3600.0,
+              read_only=True),
+    ParamSpec("summary_period_s", 1.0, "Interval of network/summary and /diagnostics, s.",
+              0.05, 3600.0, read_only=True),
+    ParamSpec("trend_passes", 20, "Passes (and model fits) in each trend.", 3, 10000,
+              read_only=True),
+]
+
+
+class NetworkNode(ParamNode):
+    def __init__(self, **kwargs):
+        super().__init__("network", **kwargs)
+        self.declare_specs(SPECS)
+        self.table = SiteTable(self.p["trend_passes"])
+        prefix = re.escape(self.p["prefix"].rstrip("/"))
+        self.pattern = re.compile(rf"^{prefix}/([^/]+)/({'|'.join(TOPICS)})$")
+        self.subscribed: set[str] = set()
+        self.pub = self.create_publisher(NetworkSummary, "network/summary", latched_qos(1))
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(self.p["discovery_period_s"], self.discover)
+        self.create_timer(self.p["summary_period_s"], self.publish_summary)
+        self.discover()
+
+    def discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            m = self.pattern.match(topic)
+            if not m or topic in self.subscribed or m.group(1) == "network":
+                continue
+            msgtype, cls, latched = TOPICS[m.group(2)]
+            if msgtype not in types:
+                continue
+            station, kind = m.group(1), m.group(2)
+            qos = latched_qos(100) if latched else events_qos(1000)
+            self.create_subscription(cls, topic, lambda msg, s=station, k=kind:
+                                     self.on_message(s, k, msg), qos)
+            self.subscribed.add(topic)
+            self.table.site(station)
+
+    def on_message(self, station: str, kind: str, msg) -> None:
+        site = self.table.site(station)
+        t = stamp_to_ns(msg.header.stamp)
+        if kind == "alerts":
+            site.on_alert(msg.kind, msg.source, msg.condition, int(msg.severity), t)
+        elif kind == "passby":
+            site.on_pass(int(msg.pass_id), stamp_to_ns(msg.end), float(msg.speed_m_s))
+        elif kind == "corrugation":
+            site.on_report(int(msg.pass_id), t, float(msg.risk))
+        else:
+            site.on_model(t, dict(zip(msg.parameter_names, msg.parameter_values)))
+
+    def publish_summary(self) -> None:
+        now = self.get_clock().now()
+        sites, status = [], []
+        for s in self.table.summaries():
+            sites.append(SiteStatus(
+                station_id=s["station_id"], last_seen=ns_to_time(s["last_seen_ns"]),
+                passes=s["passes"], last_pass_id=s["last_pass_id"],
+                last_pass_end=ns_to_time(s["last_pass_end_ns"]),
+                last_pass_speed_m_s=float(s["last_pass_speed_m_s"]),
+                corrugation_risk=float(s["corrugation_risk"]),
+                corrugation_risk_trend_per_day=float(s["corrugation_risk_trend_per_day"]),
+                pad_stiffness_n_m=float(s["pad_stiffness_n_m"]),
+                pad_stiffness_trend_n_m_per_day=float(s["pad_stiffness_trend_n_m_per_day"]),
+                sensor_health=s["sensor_health"], worst_severity=s["worst_severity"],
+                active_alerts=s["active_alerts"]))
+            st = DiagnosticStatus(name=f"trackvib/network/{s['station_id']}",
+                                  hardware_id=s["station_id"], level=LEVEL[s["worst_severity"]],
+                                  message="; ".join(s["active_alerts"])[:200] or "ok")
+            st.values = [KeyValue(key=k, value=_fmt(v)) for k, v in s.items()
+                         if k not in ("station_id", "active_alerts")]
+            status.append(st)
+        self.pub.publish(NetworkSummary(
+            header=Header(stamp=now.to_msg()), sites=sites,
+            sites_with_warning=sum(1 for s in sites if s.worst_severity == 2),
+            sites_with_alarm=sum(1 for s in sites if s.worst_severity >= 3)))
+        if status:
+            self.pub_diag.publish(DiagnosticArray(header=Header(stamp=now.to_msg()),
+                                                  status=status))
+
+
+def _fmt(v) -> str:
+    return "nan" if isinstance(v, float) and not math.isfinite(v) else f"{v:.6g}" \
+        if isinstance(v, float) else str(v)
