@@ -7,6 +7,7 @@ the exit code is then 2."""
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -31,6 +32,13 @@ def add_parser(sub) -> None:
                    help="train speed for every pass (default: from the axle spacing)")
     p.add_argument("--frame", type=float, default=1.0, help="spectrogram frame, s")
     p.add_argument("--no-progress", action="store_true")
+    batch = p.add_argument_group("batch mode (many bags, on Dask)")
+    batch.add_argument("--dataset", help="write a partitioned Parquet dataset (site, date) "
+                                         "here; bags already in it are skipped (content hash)")
+    batch.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                       help="local Dask cluster size (0: serial, in this process)")
+    batch.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. "
+                                           "tcp://10.0.0.5:8786")
     p.set_defaults(func=run)
 
 
@@ -57,6 +65,8 @@ def run(args) -> int:
     if out.exists() and any(out.iterdir()):
         raise OSError(f"{out} exists and is not empty: choose another --out")
     cmap = load_yaml(args.channel_map) if args.channel_map else None
+    if args.dataset:
+        return _run_batch(args, out, cmap)
     track = None if args.track == "none" else load_track(args.track)
     cfg = StationConfig(frame_s=args.frame, speed_m_s=args.speed_kmh / 3.6)
     tty = sys.stderr.isatty() and not args.no_progress
@@ -97,3 +107,39 @@ def run(args) -> int:
     for e in errors:
         print(f"  could not read {e['file']}: {e['error']}", file=sys.stderr)
     return 2 if errors else 0
+
+
+def _run_batch(args, out: Path, cmap) -> int:
+    from ..io.batch import find_bags
+    from .batch import print_progress, run_batch
+
+    if args.topics:
+        raise ValueError("--topics is not supported with --dataset (every topic is read)")
+    bags = find_bags(args.bags)
+    if not bags:
+        raise ValueError("no bags found in the inputs")
+    if args.track != "none":
+        load_track(args.track)              # refuse a bad track before starting workers
+    t0 = time.monotonic()
+    results = run_batch(bags, Path(args.dataset), workers=args.workers,
+                        scheduler=args.scheduler, track=args.track,
+                        speed_m_s=args.speed_kmh / 3.6, channel_map=cmap,
+                        on_result=None if args.no_progress else print_progress(len(bags)))
+    out.mkdir(parents=True, exist_ok=True)
+    stations = [{**st, "station": f"{st['station']} ({Path(r['bag']).name})"}
+                for r in results for st in r.get("results", [])]
+    errors = [{"file": r["bag"], "error": r["error"]} for r in results
+              if r["status"] == "failed"]
+    summary = {"version": __version__, "dataset": args.dataset,
+               "bags": [{k: v for k, v in r.items() if k != "results"} for r in results],
+               "errors": errors, "stations": stations,
+               "wall_time_s": round(time.monotonic() - t0, 2)}
+    (out / "results.json").write_text(json.dumps(summary, indent=1))
+    write_report(out / "report.html", summary)
+    counts = {k: sum(1 for r in results if r["status"] == k)
+              for k in ("analysed", "skipped", "failed")}
+    print(f"{len(bags)} bags: {counts['analysed']} analysed, {counts['skipped']} skipped "
+          f"(already in {args.dataset}), {counts['failed']} failed, in "
+          f"{summary['wall_time_s']} s; {out / 'results.json'}")
+    return 2 if errors else 0
+

@@ -26,6 +26,7 @@ VERBS = {
     "simulate": "trackvib_ros.cli.simulate",
     "analyze": "trackvib_ros.cli.analyze",
     "network": "trackvib_ros.cli.network",
+    "trend": "trackvib_ros.cli.trend",
 }
 
 

@@ -16,16 +16,40 @@ SENSOR_FAULT = "sensor_fault"
 DAY_S = 86400.0
 
 
-def slope_per_day(points) -> float:
-    """d(value)/dt in value units per day from (stamp ns, value) points (NaN if too few)."""
-    pts = [(t, v) for t, v in points if math.isfinite(v)]
+@dataclass(frozen=True)
+class Trend:
+    """Least-squares line through (time, value): slope per day, its p-value (two-sided
+    t-test of slope = 0, scipy.stats.linregress), and the fitted change over the span
+    relative to the fitted first value."""
+
+    points: int
+    slope_per_day: float
+    p_value: float
+    relative_change: float
+
+
+def trend(points) -> Trend:
+    """Trend of (stamp ns, value) points; NaNs with fewer than 3 finite points or < 1 s."""
+    from scipy import stats
+
+    pts = [(t, v) for t, v in points if v is not None and math.isfinite(v)]
+    nan = Trend(len(pts), math.nan, math.nan, math.nan)
     if len(pts) < 3:
-        return math.nan
+        return nan
     t = np.array([p[0] for p in pts], float) * 1e-9
     if t.max() - t.min() < 1.0:
-        return math.nan
+        return nan
     v = np.array([p[1] for p in pts], float)
-    return float(np.polyfit((t - t[0]) / DAY_S, v, 1)[0])
+    days = (t - t.min()) / DAY_S
+    fit = stats.linregress(days, v)
+    first = fit.intercept
+    change = fit.slope * days.max() / first if first else math.nan
+    return Trend(len(pts), float(fit.slope), float(fit.pvalue), float(change))
+
+
+def slope_per_day(points) -> float:
+    """d(value)/dt in value units per day (NaN if too few points)."""
+    return trend(points).slope_per_day
 
 
 @dataclass

@@ -169,7 +169,9 @@ class StationAnalysis:
                            "nearest_resonance": p.nearest_resonance} for p in a.peaks],
                 "wavelength_bands": [{"lower_mm": _num(lo * 1e3, 1), "upper_mm": _num(hi * 1e3, 1),
                                       "rms_m_s2": _num(v, 5)} for lo, hi, v in
-                                     zip(a.band_lower_m, a.band_upper_m, a.band_rms_m_s2)]})
+                                     zip(a.band_lower_m, a.band_upper_m, a.band_rms_m_s2)],
+                "third_octave_mid_hz": [_num(f, 2) for f in a.third_octave_mid_hz],
+                "third_octave_db_re_1e-6_m_s2": [_num(v, 2) for v in a.third_octave_db]})
         self.observations += [self._obs(al, act) for al, act in res.observations]
         if self.twin and self.twin.can_refit:
             for rail, sup, f, h1, coh, _ in res.transmissibility:

@@ -1,0 +1,102 @@
+"""Offline at network scale: 20 small simulated bags from 4 sites analysed on a 2-worker
+local Dask cluster give the same per-pass rows as the serial path, also when one worker is
+killed mid-run; a re-run skips every bag (content hash); `trend` finds the slowly hardening
+pad of one site and nothing at the others."""
+import json
+import math
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from trackvib_ros.cli.batch import run_batch, worker_pids
+from trackvib_ros.cli.main import main
+from trackvib_ros.core.blocks import Block, Channel, Location
+from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.io.bags import write_blocks
+from trackvib_ros.io.batch import find_bags, read_dataset
+
+pytest.importorskip("dask.distributed")
+pytest.importorskip("pyarrow")
+
+FS, BLOCK = 12800.0, 1280
+DAY_NS = 86400 * 10**9
+T0 = 1_767_225_600 * 10**9          # 2026-01-01
+SITES = ("north", "south", "east", "west")
+CH = (Channel("rail_mid", Location.RAIL_FOOT, full_scale_m_s2=2000.0),
+      Channel("sleeper", Location.SLEEPER, full_scale_m_s2=500.0))
+
+
+def make_bag(path, site, day, pad_n_m, seed):
+    s = PassScenario(sample_rate_hz=FS, duration_s=8.0, first_axle_time_s=3.0,
+                     corrugation_wavelength_m=0.0, pad_stiffness_n_m=pad_n_m, seed=seed)
+    rail, sleeper = rail_and_sleeper(s)
+    data = np.vstack([rail, sleeper]).astype(np.float32)
+    t0 = T0 + day * DAY_NS
+    blocks = [Block(site, k, t0 + round(k * BLOCK * 1e9 / FS), FS, CH,
+                    data[:, k * BLOCK:(k + 1) * BLOCK]) for k in range(data.shape[1] // BLOCK)]
+    write_blocks(path, f"/trackvib/{site}/accel", blocks)
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    root = tmp_path_factory.mktemp("network_bags")
+    for i, site in enumerate(SITES):
+        for k in range(5):
+            # "north": the pad hardens 5 % a week (40.7 -> 48.9 MN/m over four weeks)
+            pad = 40.73e6 * (1 + 0.05 * k) if site == "north" else 40.73e6
+            make_bag(root / site / f"day{7 * k:02d}", site, 7 * k, pad, seed=100 * i + k)
+    return root
+
+
+def rows_without_paths(dataset):
+    return [{k: v for k, v in r.items() if k != "bag"} for r in read_dataset(dataset)]
+
+
+@pytest.mark.slow
+def test_dask_equals_serial_survives_a_killed_worker_and_skips_reruns(bags, tmp_path):
+    found = find_bags([str(bags)])
+    assert len(found) == 20
+    serial = run_batch(found, tmp_path / "serial", workers=0)
+    assert [r["status"] for r in serial] == ["analysed"] * 20
+    killed = []
+
+    def kill_one(result, client):
+        if not killed:
+            pid = worker_pids(client)[0]
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    par = run_batch(found, tmp_path / "dask", workers=2, on_result=kill_one)
+    assert killed and sorted(r["bag"] for r in par) == sorted(str(b) for b in found)
+    assert all(r["status"] == "analysed" for r in par), [r for r in par
+                                                         if r["status"] != "analysed"]
+    assert len({r["pid"] for r in par}) >= 2                      # really on the workers
+    a, b = rows_without_paths(tmp_path / "serial"), rows_without_paths(tmp_path / "dask")
+    assert len(a) == 20 and a == b
+    again = run_batch(found, tmp_path / "dask", workers=0)
+    assert [r["status"] for r in again] == ["skipped"] * 20
+    parts = sorted(p.relative_to(tmp_path / "dask" / "passes").parts[:2]
+                   for p in (tmp_path / "dask" / "passes").rglob("*.parquet"))
+    assert ("site=north", "date=2026-01-01") in parts and len(parts) == 20
+
+
+def test_trend_detects_the_hardening_pad_only(bags, tmp_path, capsys):
+    out, ds = tmp_path / "out", tmp_path / "ds"
+    assert main(["analyze", str(bags), "--out", str(out), "--dataset", str(ds), "--workers",
+                 "0", "--no-progress"]) == 0
+    summary = json.loads((out / "results.json").read_text())
+    assert len(summary["bags"]) == 20 and not summary["errors"]
+    capsys.readouterr()
+    assert main(["trend", str(ds), "--json", "--plot", str(tmp_path / "t.png")]) == 1
+    rep = json.loads(capsys.readouterr().out)
+    north = rep["north"]["pad_stiffness_n_m"]
+    assert north["detected"] and north["p_value"] < 0.01
+    assert north["relative_change"] == pytest.approx(0.20, abs=0.05)
+    assert north["first"] == pytest.approx(40.73e6, rel=0.05)
+    for site in ("south", "east", "west"):
+        assert not rep[site]["pad_stiffness_n_m"]["detected"], rep[site]
+    assert (tmp_path / "t.png").stat().st_size > 10_000
+    assert main(["trend", str(ds), "--site", "south"]) == 0
+    assert math.isfinite(rep["south"]["level_pinned_pinned_db_re_1e-6_m_s2"]["last"])
