@@ -50,12 +50,12 @@ def _fmt(v: float) -> str:
 
 def markdown(rows, meta) -> str:
     lines = [f"Measured {meta['date']} on {meta['machine']} ({meta['mode']} mode).", "",
-             "| benchmark | case | trackvib | unit | baseline (same run) | baseline | ratio |",
-             "|---|---|---|---|---|---|---|"]
+             "| benchmark | case | trackvib | unit | baseline (same run) | baseline | ratio | note |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ratio = "" if math.isnan(r.ratio) else f"x{r.ratio:.2f}"
         lines.append(f"| {r.bench} | {r.case} | {_fmt(r.value)} | {r.unit} | {r.baseline} | "
-                     f"{_fmt(r.baseline_value)} | {ratio} |")
+                     f"{_fmt(r.baseline_value)} | {ratio} | {r.note} |")
     return "\n".join(lines) + "\n"
 
 

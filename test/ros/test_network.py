@@ -3,7 +3,7 @@ publisher process, and the aggregator in this process, on one domain. The aggreg
 the stations by topic name and keeps their last pass, corrugation risk, pad stiffness and
 raised alerts; the summary is published (transient local) and on /diagnostics."""
 import json
-import os
+import math
 import subprocess
 import sys
 import time
@@ -67,7 +67,6 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
                 math.isfinite(s["km30"]["corrugation_risk"]) and \
                 any(a.startswith("corrugation_risk") for a in s["km30"]["active_alerts"])
 
-        import math
         deadline = time.monotonic() + 150
         while time.monotonic() < deadline and not done():
             ex.spin_once(timeout_sec=0.1)
