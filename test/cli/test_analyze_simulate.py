@@ -81,3 +81,18 @@ def test_analyze_matches_the_live_demo_and_goes_on_after_bad_files(tmp_path, ref
     assert test2["rms_m_s2"]["imu_data"] == pytest.approx(0.34, abs=0.03)
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64") >= 4 and "Station sim_station" in html
+
+
+def test_analyze_the_rosbags_rs_imu_bags(tmp_path, refdata):
+    """Synthetic Imu messages (2 per topic) of a bag written by rosbags-rs, MCAP and
+    sqlite3: read, batched, too short for a spectrum, said so; no error."""
+    root = refdata / "bags" / "rosbags-rs" / "tests" / "test_bags"
+    out = tmp_path / "an"
+    assert main(["analyze", str(root / "test_bag_mcap"), str(root / "test_bag_sqlite3"),
+                 "--out", str(out), "--no-progress"]) == 0
+    r = json.loads((out / "results.json").read_text())
+    assert not r["errors"] and all(b["blocks"] >= 1 for b in r["bags"])
+    segs = [g for st in r["stations"] for g in st["segments"]]
+    assert segs and all(g.get("note", "").startswith("shorter than one PSD segment")
+                        for g in segs)
+

@@ -131,3 +131,34 @@ def test_replay_with_start_offset_keeps_latched_topics(tmp_path, child_env, stor
     assert proc.returncode == 0
     assert [b.sequence for b in blocks] == list(range(20, 31))   # t >= 2.0 s only
     assert [a.reason for a in alerts] == ["latched before the offset"]
+
+
+def test_replay_loop_until_interrupted(tmp_path, child_env):
+    import signal
+
+    bag = tmp_path / "bag_loop"
+    _make_bag(bag, "mcap")
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["t"])
+    node = rclpy.create_node("loop_probe", context=ctx)
+    blocks = []
+    node.create_subscription(AccelerationBlock, "/b/accel", blocks.append,
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    ex = make_executor("single", ctx)
+    ex.add_node(node)
+    proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
+                             "--loop", "--rate", "10", "--delay", "2.0"], env=child_env)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and len(blocks) < 80:
+            ex.spin_once(timeout_sec=0.01)
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=15)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+    seqs = [b.sequence for b in blocks]
+    restarts = [k for k in range(1, len(seqs)) if seqs[k] < seqs[k - 1]]
+    assert len(seqs) >= 80 and len(restarts) >= 2          # the bag came round again
+    assert seqs[restarts[0]:restarts[1]] == list(range(31))  # a whole loop, in order

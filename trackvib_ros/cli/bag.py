@@ -45,6 +45,7 @@ def run(args) -> int:
         return 0
     print(f"Files:      {', '.join(info['files'])}")
     print(f"Storage:    {info['storage']}")
+    print(f"Compression: {info['compression'] or '-'}")
     print(f"Duration:   {info['duration_s']:.3f} s")
     print(f"Start:      {_time(info['start_ns'])}")
     print(f"End:        {_time(info['end_ns'])}")
@@ -52,4 +53,6 @@ def run(args) -> int:
     print("Topics:")
     for t in info["topics"]:
         print(f"  {t['topic']}  |  {t['type']}  |  {t['count']} msgs  |  {t['serialization_format']}")
+        if t["offered_qos_profiles"]:
+            print(f"      QoS: {t['offered_qos_profiles']}")
     return 0

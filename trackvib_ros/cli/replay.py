@@ -1,5 +1,6 @@
 """``trackvib replay BAG [--rate R] [--topics ...] [--exclude-regex RE] [--remap a:=b]
-[--clock HZ] [--start-offset S] [--playback-until T] [--delay S]``: publish a bag live."""
+[--clock HZ] [--start-offset S] [--playback-until T] [--delay S] [--loop] [--start-paused]``:
+publish a bag live (``published`` counts every message sent, over all loops)."""
 from __future__ import annotations
 
 import sys
@@ -18,6 +19,9 @@ def add_parser(sub) -> None:
     p.add_argument("--start-offset", type=float, default=0.0, help="skip the first S seconds")
     p.add_argument("--playback-until", type=float, help="stop T seconds after the bag start")
     p.add_argument("--delay", type=float, default=0.0, help="wait S seconds before playing")
+    p.add_argument("--loop", action="store_true", help="play again and again until Ctrl-C")
+    p.add_argument("--start-paused", action="store_true",
+                   help="create the publishers, then wait for Enter before playing")
     p.set_defaults(func=run)
 
 
@@ -48,7 +52,12 @@ def run(args) -> int:
         time.sleep(args.delay)
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
+        if args.start_paused:
+            print("paused: press Enter to play", file=sys.stderr, flush=True)
+            sys.stdin.readline()
         n = rep.play(lambda s: executor.spin_once(timeout_sec=s))
+        while args.loop and rclpy.ok():
+            n = rep.play(lambda s: executor.spin_once(timeout_sec=s))
         print(f"published {n} messages on {len(rep.publishers)} topics")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -269,14 +269,36 @@ def bag_info(path: str | Path) -> dict:
         files = [str(f) for f in (sorted(path.glob("*.mcap")) + sorted(path.glob("*.db3"))
                                   if path.is_dir() else [path])]
         storage = "mcap" if any(f.endswith(".mcap") for f in files) else "sqlite3"
+        compression = _compression(files)
     except Exception as exc:  # noqa: BLE001 - see read_messages
         raise _bag_error(path, exc) from None
     total = sum(t["count"] for t in topics)
     empty = total == 0
     return {"path": str(path), "files": files, "storage": storage,
+            "compression": compression,
             "messages": total, "topics": sorted(topics, key=lambda t: t["topic"]),
             "start_ns": None if empty else int(start), "end_ns": None if empty else int(end),
             "duration_s": 0.0 if empty else (int(end) - int(start)) * 1e-9}
+
+
+def _compression(files: list[str]) -> str:
+    """MCAP chunk compression(s) ('zstd', 'lz4', 'none'), or the sqlite3 bag's file/message
+    compression from its metadata.yaml ('' when unknown)."""
+    from mcap.reader import make_reader
+
+    kinds = set()
+    for f in files:
+        if f.endswith(".mcap"):
+            with open(f, "rb") as fh:
+                summary = make_reader(fh).get_summary()
+            kinds |= {c.compression or "none" for c in (summary.chunk_indexes if summary
+                                                           else [])}
+        else:
+            meta = Path(f).parent / "metadata.yaml"
+            if meta.is_file():
+                info = yaml.safe_load(meta.read_text()).get("rosbag2_bagfile_information", {})
+                kinds.add(info.get("compression_format") or "none")
+    return ", ".join(sorted(kinds))
 
 
 def _bag_error(path: Path, exc: Exception, where: str = "") -> BagError:
