@@ -67,14 +67,13 @@ def _bag_copies(src: Path, dst: Path, copies: int) -> float:
 def _analyze_cost(bag: Path) -> float:
     from trackvib_ros.core.station import StationAnalysis
     from trackvib_ros.core.track.presets import preset
-    from trackvib_ros.io.records import station_blocks
+    from trackvib_ros.io.records import analyze_into
 
     track = preset("metro-tangent-dtvi")
     t0 = time.process_time()
-    st = StationAnalysis("sim_station", track)
-    for _, b in station_blocks(bag):
-        st.feed(b)
-    st.result()
+    stations = {}
+    analyze_into(stations, bag, lambda s: StationAnalysis(s, track))
+    [st.result() for st in stations.values()]
     return time.process_time() - t0
 
 

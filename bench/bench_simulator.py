@@ -45,7 +45,7 @@ def _analyze_rows(quick: bool) -> list[Row]:
     from trackvib_ros.core.station import StationAnalysis
     from trackvib_ros.core.track.presets import preset
     from trackvib_ros.io.bags import read_blocks
-    from trackvib_ros.io.records import station_blocks
+    from trackvib_ros.io.records import analyze_into
     from trackvib_ros.io.typestore import typestore
 
     bag = ROOT / "bags" / "metro_tangent_sim"
@@ -55,15 +55,15 @@ def _analyze_rows(quick: bool) -> list[Row]:
 
     def in_memory():
         st = StationAnalysis("sim_station", track)
+        st.set_speed(60 / 3.6)           # as the bag's speed topic does
         for b in blocks:
             st.feed(b)
         return st.result()
 
     def from_bag():
-        st = StationAnalysis("sim_station", track)
-        for _, b in station_blocks(bag):
-            st.feed(b)
-        return st.result()
+        stations = {}
+        analyze_into(stations, bag, lambda s: StationAnalysis(s, track))
+        return [st.result() for st in stations.values()]
 
     def bare_read():
         with AnyReader([bag], default_typestore=typestore()) as r:

@@ -43,6 +43,14 @@ def test_demo_default_on_the_simulated_bag(tmp_path, child_env):
     kinds = {(a["kind"], a["severity"]) for a in report["alerts"]}
     assert ("corrugation_risk", "ALARM") in kinds
     assert all(a["pass_id"] in (4, 5) for a in report["alerts"])
+    # the offline report of the same bag agrees with the live run (speed from the topic)
+    offline = json.loads((out / "offline" / "results.json").read_text())
+    st = offline["stations"][0]
+    assert [p["speed_source"] for p in st["passes"]] == ["topic"] * 5
+    live = {(r["pass_id"], r["channel"]): r["verdict"] for r in report["corrugation_reports"]}
+    off = {(r["pass_id"], r["channel"]): r["verdict"] for r in st["corrugation_reports"]}
+    assert off == live
+    assert "data:image/png;base64" in (out / "offline" / "report.html").read_text()
 
 
 @pytest.mark.slow

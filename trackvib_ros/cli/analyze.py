@@ -15,7 +15,7 @@ from pathlib import Path
 from .. import __version__
 from ..core.station import StationAnalysis, StationConfig
 from ..io.bags import BagError, bag_info
-from ..io.records import station_blocks
+from ..io.records import analyze_into
 from ..io.report_html import write_report
 from ..io.tracks import load_track, load_yaml
 
@@ -29,7 +29,8 @@ def add_parser(sub) -> None:
     p.add_argument("--track", default="metro-tangent-dtvi",
                    help="track preset or YAML for the twin ('none': no model)")
     p.add_argument("--speed-kmh", type=float, default=0.0,
-                   help="train speed for every pass (default: from the axle spacing)")
+                   help="train speed for every pass (default: the bag's <ns>/speed topic, "
+                        "else the axle spacing)")
     p.add_argument("--frame", type=float, default=1.0, help="spectrogram frame, s")
     p.add_argument("--no-progress", action="store_true")
     batch = p.add_argument_group("batch mode (many bags, on Dask)")
@@ -70,19 +71,29 @@ def run(args) -> int:
     track = None if args.track == "none" else load_track(args.track)
     cfg = StationConfig(frame_s=args.frame, speed_m_s=args.speed_kmh / 3.6)
     tty = sys.stderr.isatty() and not args.no_progress
+    results = analyze_bags(args.bags, out, track, cfg, args.topics, cmap, tty)
+    n_pass = sum(len(s["passes"]) for s in results["stations"])
+    print(f"analysed {len(results['bags'])} bag(s), {len(results['stations'])} station(s), "
+          f"{n_pass} passes in {results['wall_time_s']} s: {out / 'results.json'}, "
+          f"{out / 'report.html'}")
+    for e in results["errors"]:
+        print(f"  could not read {e['file']}: {e['error']}", file=sys.stderr)
+    return 2 if results["errors"] else 0
+
+
+def analyze_bags(bag_paths, out: Path, track, cfg: StationConfig, topics=None, cmap=None,
+                 progress: bool = False) -> dict:
+    """Analyse the bags one after the other (stations carried across them) and write
+    ``out/results.json`` and ``out/report.html``; unreadable bags are listed, not raised."""
     stations: dict[str, StationAnalysis] = {}
     bags, errors = [], []
     t0 = time.monotonic()
-    for bag in args.bags:
+    for bag in bag_paths:
         try:
             info = bag_info(bag)
-            prog = _Progress(bag, info["messages"], tty)
-            n_blocks = 0
-            for station, block in station_blocks(bag, args.topics, cmap, progress=prog):
-                if station not in stations:
-                    stations[station] = StationAnalysis(station, track, cfg)
-                stations[station].feed(block)
-                n_blocks += 1
+            prog = _Progress(str(bag), info["messages"], progress)
+            n_blocks = analyze_into(stations, bag, lambda s: StationAnalysis(s, track, cfg),
+                                    topics, cmap, progress=prog)
             prog.done()
             bags.append({"file": str(bag), "messages": info["messages"], "blocks": n_blocks,
                          "duration_s": round(info["duration_s"], 3)})
@@ -101,12 +112,7 @@ def run(args) -> int:
                "wall_time_s": round(time.monotonic() - t0, 2)}
     (out / "results.json").write_text(json.dumps(results, indent=1))
     write_report(out / "report.html", results)
-    n_pass = sum(len(s["passes"]) for s in results["stations"])
-    print(f"analysed {len(bags)} bag(s), {len(stations)} station(s), {n_pass} passes in "
-          f"{results['wall_time_s']} s: {out / 'results.json'}, {out / 'report.html'}")
-    for e in errors:
-        print(f"  could not read {e['file']}: {e['error']}", file=sys.stderr)
-    return 2 if errors else 0
+    return results
 
 
 def _run_batch(args, out: Path, cmap) -> int:

@@ -4,7 +4,8 @@ Replays a bag of acceleration blocks (default: the bundled bags/metro_tangent_si
 the vehicle-track simulator; its speed topic is replayed too)
 through the whole live suite in this process, prints the alerts as they come, records the
 suite's outputs to an MCAP bag and writes a JSON report of passes, corrugation reports,
-model state and alerts. Blocks are published one at a time and the executor is run until
+model state and alerts, then the offline report of the same bag (``offline/results.json``
+and ``offline/report.html``, as ``trackvib analyze`` makes them). Blocks are published one at a time and the executor is run until
 the suite has taken each one, so the results do not depend on machine speed.
 """
 from __future__ import annotations
@@ -131,6 +132,14 @@ def run(args) -> int:
     for r in report["corrugation_reports"]:
         print(f"  pass {r['pass_id']} {r['channel']}: risk {r['risk']:.2f}  {r['verdict']}")
     print(f"recorded {bag.count} messages to {out / 'suite_output'}; report {out / 'report.json'}")
+    # the offline report of the same bag (the analyze verb's core and HTML report)
+    from ..core.station import StationConfig
+    from ..io.tracks import load_track
+    from .analyze import analyze_bags
+    offline = analyze_bags([args.bag], out / "offline", load_track("metro-tangent-dtvi"),
+                           StationConfig())
+    print(f"offline analysis: {sum(len(s['passes']) for s in offline['stations'])} passes; "
+          f"{out / 'offline' / 'report.html'}")
     return 0
 
 

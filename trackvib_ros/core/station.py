@@ -127,6 +127,12 @@ class StationAnalysis:
         self.blocks = 0
         self.rejected: dict[str, int] = {}
         self._last_stamp = None
+        self.topic_speed_m_s = math.nan
+
+    def set_speed(self, speed_m_s: float) -> None:
+        """A measured train speed (m/s) for the passes that follow (the speed topic)."""
+        if math.isfinite(speed_m_s) and speed_m_s > 0:
+            self.topic_speed_m_s = speed_m_s
 
     def feed(self, block: Block) -> None:
         if self._last_stamp is not None and block.stamp_ns <= self._last_stamp:
@@ -150,9 +156,13 @@ class StationAnalysis:
 
     def _pass(self, cp, channels) -> None:
         res_hz = self.twin.resonances if self.twin else {}
-        speed = self.config.speed_m_s or None
-        res = self.analyser.analyse(cp, channels, res_hz, speed,
-                                    "parameter" if speed else "axle_spacing")
+        if self.config.speed_m_s:
+            speed, source = self.config.speed_m_s, "parameter"
+        elif math.isfinite(self.topic_speed_m_s):
+            speed, source = self.topic_speed_m_s, "topic"
+        else:
+            speed, source = None, "axle_spacing"
+        res = self.analyser.analyse(cp, channels, res_hz, speed, source)
         self.passes.append({"pass_id": cp.pass_id, "start_ns": cp.start_ns, "end_ns": cp.end_ns,
                             "speed_m_s": _num(res.speed_m_s), "speed_source": res.speed_source,
                             "axles": len(cp.axle_times_ns)})

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..core.station import StationAnalysis, StationConfig
 from .bags import BagError
-from .records import station_blocks
+from .records import analyze_into
 from .tracks import load_track
 
 BAG_SUFFIXES = (".mcap", ".db3", ".bag")
@@ -135,10 +135,7 @@ def analyze_bag_task(bag: str, dataset: str, track: str = "metro-tangent-dtvi",
         stations: dict[str, StationAnalysis] = {}
         tr = None if track == "none" else load_track(track)
         cfg = StationConfig(speed_m_s=speed_m_s)
-        for station, block in station_blocks(bag_p, None, channel_map):
-            if station not in stations:
-                stations[station] = StationAnalysis(station, tr, cfg)
-            stations[station].feed(block)
+        analyze_into(stations, bag_p, lambda s: StationAnalysis(s, tr, cfg), None, channel_map)
         results = [s.result() for s in stations.values()]
         rows = [r for res in results for r in rows_from_station(res, bag, h)]
         files = write_rows(ds, rows, h)

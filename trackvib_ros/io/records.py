@@ -1,7 +1,9 @@
 """Station records from bags: trackvib AccelerationBlocks and sensor_msgs/Imu topics.
 
 ``station_blocks`` streams (station, Block) in log-time order from one bag (memory: one
-Imu batch per topic). Imu topics become one channel each (``imu_samples`` per block), with
+Imu batch per topic), and (station, speed m/s) for std_msgs/Float64 on ``<ns>/<station>/speed``
+(a measured train speed, as the simulator writes). ``analyze_into`` feeds them to
+core.station analyses (one per station). Imu topics become one channel each (``imu_samples`` per block), with
 the id, location and axis of the channel map (YAML: ``{topic: {id, location, axis,
 station}}``; default location unknown, axis z, station = the bag's name).
 """
@@ -20,6 +22,7 @@ from .messages import BLOCK_TYPE, block_from_msg
 from .typestore import typestore
 
 IMU_TYPE = "sensor_msgs/msg/Imu"
+SPEED_TYPE = "std_msgs/msg/Float64"
 AXES = ("x", "y", "z")
 
 
@@ -33,6 +36,9 @@ def station_blocks(path: str | Path, topics: list[str] | None = None,
     for k, (topic, msgtype, t, raw, _) in enumerate(read_messages(path, topics)):
         if progress:
             progress(k + 1)
+        if msgtype == SPEED_TYPE and topic.endswith("/speed") and topic.count("/") >= 2:
+            yield topic.split("/")[-2], float(ts.deserialize_cdr(raw, msgtype).data)
+            continue
         if msgtype not in (BLOCK_TYPE, IMU_TYPE):
             continue
         try:
@@ -52,6 +58,22 @@ def station_blocks(path: str | Path, topics: list[str] | None = None,
     for st in imu.values():
         if len(st["values"]) > 1:
             yield from _flush(st)
+
+
+def analyze_into(stations: dict, path, make, topics=None, channel_map=None,
+                 progress=None) -> int:
+    """Feed every block and speed of the bag to ``stations[station]`` (created by
+    ``make(station)``, a core.station.StationAnalysis); returns the number of blocks."""
+    n = 0
+    for station, item in station_blocks(path, topics, channel_map, progress=progress):
+        if station not in stations:
+            stations[station] = make(station)
+        if isinstance(item, float):
+            stations[station].set_speed(item)
+        else:
+            stations[station].feed(item)
+            n += 1
+    return n
 
 
 def _imu_state(topic: str, spec: dict, default_station: str) -> dict:
