@@ -43,6 +43,14 @@ def test_demo_default_on_the_simulated_bag(tmp_path, child_env):
     kinds = {(a["kind"], a["severity"]) for a in report["alerts"]}
     assert ("corrugation_risk", "ALARM") in kinds
     assert all(a["pass_id"] in (4, 5) for a in report["alerts"])
+    # the refit (support channel paired with the rail above the support) finds the
+    # simulated track's pad and foundation stiffness
+    params = {p["name"]: p["value"] for p in report["model"]["parameters"]}
+    model_track = truth["passes"][0]["track"]
+    assert params["support.pad_stiffness_n_m"] == pytest.approx(
+        model_track["support"]["pad_stiffness_n_m"], rel=0.02)
+    assert params["foundation.stiffness_n_m"] == pytest.approx(
+        model_track["foundation"]["stiffness_n_m"], rel=0.05)
     # the offline report of the same bag agrees with the live run (speed from the topic)
     offline = json.loads((out / "offline" / "results.json").read_text())
     st = offline["stations"][0]

@@ -3,7 +3,8 @@
 For each rail channel: Welch PSD over the pass, passing frequencies and wavelengths,
 EN 13231 band RMS, the corrugation risk against a baseline learnt from the first
 ``baseline_passes`` passes, and the frequency-fixing verdict over the recent passes.
-For each rail/support pair: H1 transmissibility and coherence (for the twin's refit).
+For each support channel, paired with the rail channel nearest a support: H1
+transmissibility and coherence (for the twin's refit).
 Observations (core.alerts.Alert) for corrugation_risk and resonance conditions, active
 or not, so that the alert aggregation can raise and clear them.
 """
@@ -79,7 +80,11 @@ class PassAnalyser:
         chans = [by_id[i] for i in cp.channel_ids if i in by_id]
         rails = [k for k, c in enumerate(chans) if c.location.is_rail]
         supports = [k for k, c in enumerate(chans) if c.location.is_support]
-        pairs = tuple(zip(rails, supports))
+        # the two-layer model behind the refit sees the rail seat: pair each support channel
+        # with the rail channel nearest a support (on the simulated metro bag the rail above
+        # the support gives the pad within 0.1 %, the mid-span rail 23 % low)
+        near = sorted(rails, key=lambda k: _offset(chans[k]))
+        pairs = tuple(zip(near, supports))
         est = StreamingWelch(wcfg, len(chans), pairs)
         est.feed(cp.samples[:len(chans)])
         psd = est.psd()
@@ -139,6 +144,12 @@ class PassAnalyser:
                           threshold=top.nearest_resonance_hz if hit else math.nan, unit="Hz",
                           resonance=top.nearest_resonance if hit else ""), hit))
         return out
+
+
+def _offset(channel: Channel) -> float:
+    """Distance of a channel from the nearest support, m (unknown: last)."""
+    d = channel.offset_from_support_m
+    return abs(d) if math.isfinite(d) else math.inf
 
 
 def verdict(res: PassResult, ch: ChannelResult) -> str:
