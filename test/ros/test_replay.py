@@ -34,7 +34,7 @@ def test_replay_keeps_timing_and_publishes_clock(child_env, rate):
     ex.add_node(node)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(BAG),
                              "--rate", str(rate), "--playback-until", "3.0", "--clock", "20",
-                             "--delay", "1.0", "--remap",
+                             "--wait-for-subscribers", "20", "--delay", "0.5", "--remap",
                              "/trackvib/demo_station/accel:=/replayed/accel"], env=child_env)
     try:
         deadline = time.monotonic() + 30
@@ -116,7 +116,8 @@ def test_replay_with_start_offset_keeps_latched_topics(tmp_path, child_env, stor
     ex = make_executor("single", ctx)
     ex.add_node(node)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
-                             "--start-offset", "2.0", "--delay", "3.0"], env=child_env)
+                             "--start-offset", "2.0", "--wait-for-subscribers", "20",
+                             "--delay", "0.5"], env=child_env)
     try:
         deadline = time.monotonic() + 30
         while proc.poll() is None and time.monotonic() < deadline:
@@ -147,7 +148,9 @@ def test_replay_loop_until_interrupted(tmp_path, child_env):
     ex = make_executor("single", ctx)
     ex.add_node(node)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
-                             "--loop", "--rate", "10", "--delay", "2.0"], env=child_env)
+                             "--loop", "--rate", "10", "--wait-for-subscribers", "20",
+                             "--topics", "/b/accel"],
+                            env=child_env)
     try:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and len(blocks) < 80:

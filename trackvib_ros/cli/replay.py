@@ -20,6 +20,9 @@ def add_parser(sub) -> None:
     p.add_argument("--playback-until", type=float, help="stop T seconds after the bag start")
     p.add_argument("--delay", type=float, default=0.0, help="wait S seconds before playing")
     p.add_argument("--loop", action="store_true", help="play again and again until Ctrl-C")
+    p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
+                   help="before playing, wait up to S seconds until every topic has a "
+                        "subscriber (discovery can take seconds on a loaded host)")
     p.add_argument("--start-paused", action="store_true",
                    help="create the publishers, then wait for Enter before playing")
     p.set_defaults(func=run)
@@ -52,12 +55,21 @@ def run(args) -> int:
         time.sleep(args.delay)
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
+        if args.wait_for_subscribers > 0:
+            end = time.monotonic() + args.wait_for_subscribers
+            while time.monotonic() < end and not all(
+                    p.get_subscription_count() > 0 for p in rep.publishers.values()):
+                executor.spin_once(timeout_sec=0.05)
         if args.start_paused:
             print("paused: press Enter to play", file=sys.stderr, flush=True)
             sys.stdin.readline()
         n = rep.play(lambda s: executor.spin_once(timeout_sec=s))
         while args.loop and rclpy.ok():
             n = rep.play(lambda s: executor.spin_once(timeout_sec=s))
+        # reliable subscribers get everything before the node goes away
+        from rclpy.duration import Duration
+        for pub in rep.publishers.values():
+            pub.wait_for_all_acked(Duration(seconds=2.0))
         print(f"published {n} messages on {len(rep.publishers)} topics")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
