@@ -48,7 +48,7 @@ def test_injected_faults_raise_sensor_alerts_and_healthy_channels_keep_flowing(t
 
 @pytest.mark.slow
 def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
-    cfg = {"reliable": True, "queue_depth": 5000, "station_id": "imu_station",
+    cfg = {"reliable": True, "queue_depth": 30000, "station_id": "imu_station",
            "imu_topics": ["/imu/data"], "imu_block_samples": 200, "imu_location": "rail_foot",
            "f_high_hz": 630.0, "hop_s": 1.0, "baseline_passes": 0}
     pfile = tmp_path / "params.yaml"
@@ -69,6 +69,10 @@ def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
     try:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline and not (proc.poll() is not None and passes):
+            ex.spin_once(timeout_sec=0.05)
+        # a loaded host may still hold Imu messages in the queues: drain them (reliable)
+        drain = time.monotonic() + 20
+        while time.monotonic() < drain and nodes[0].blocks_out < 12 * 2000 // 200:
             ex.spin_once(timeout_sec=0.05)
     finally:
         proc.wait(timeout=60)

@@ -20,6 +20,10 @@ def publish_all(node_name: str, msg_type, topic: str, messages, depth: int = 100
         for k, msg in enumerate(messages):
             pub.publish(msg)
             pause(k)
+        # reliable delivery holds only while the writer exists: wait for every ack first
+        # (a loaded host lagged by more than the linger time and lost the tail)
+        from rclpy.duration import Duration
+        pub.wait_for_all_acked(Duration(seconds=30.0))
         time.sleep(linger_s)
     finally:
         node.destroy_node()

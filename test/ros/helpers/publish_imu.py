@@ -37,7 +37,8 @@ def main():
         if k % 100 == 99:
             time.sleep(max(0.0, start[0] + (k + 1) / rate - time.monotonic()))
 
-    publish_all("imu_publisher", Imu, topic, messages(), depth=5000, pause=real_time)
+    # 15 s of history on both sides: a loaded host lags by seconds (keep-last drops)
+    publish_all("imu_publisher", Imu, topic, messages(), depth=30000, pause=real_time)
 
 
 if __name__ == "__main__":
