@@ -4,10 +4,8 @@ takes over). For each fault: the expected sensor alert is raised at the faulty m
 healthy rail channel keeps flowing, nothing crashes, and the ingest counters on /diagnostics
 count the rejection. The observed outcomes are written to docs/fault_table.md, which the
 README quotes (test_readme_quotes_the_fault_table keeps them equal)."""
-import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -17,11 +15,13 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from trackvib_msgs.msg import AccelerationBlock, Alert  # noqa: E402
 
-from trackvib_ros.ros.suite import make_executor, make_suite  # noqa: E402
 
 HELPERS = Path(__file__).parent / "helpers"
 sys.path.insert(0, str(HELPERS))
 from fault_plan import FAULTS, STATION, fault_stamps  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from graph import suite_graph  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = ROOT / "docs" / "fault_table.md"
@@ -36,48 +36,26 @@ def stamp(msg) -> int:
 def test_fault_matrix(tmp_path, child_env):
     cfg = {"reliable": True, "queue_depth": 2000, "station_id": STATION, "hop_s": 1.0,
            "diagnostics_period_s": 0.5}
-    pfile = tmp_path / "params.yaml"
-    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, args=["t", "--ros-args", "--params-file", str(pfile)])
-    nodes = make_suite(NS, context=ctx)
-    probe = rclpy.create_node("fault_probe", context=ctx)
+    g = suite_graph(tmp_path, NS, cfg, "fault_probe")
     rel = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-    obs, alerts, blocks, diag = [], [], [], []
-    probe.create_subscription(Alert, f"{NS}/observations", obs.append, rel)
-    probe.create_subscription(Alert, f"{NS}/alerts", alerts.append, QoSProfile(
+    obs = g.collect(Alert, f"{NS}/observations", rel)
+    alerts = g.collect(Alert, f"{NS}/alerts", QoSProfile(
         depth=1000, reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    probe.create_subscription(AccelerationBlock, f"{NS}/blocks",
-                              lambda m: blocks.append((stamp(m), [c.id for c in m.channels])),
-                              rel)
-    probe.create_subscription(DiagnosticArray, "/diagnostics", diag.append, rel)
-    ex = make_executor("single", ctx)
-    for n in [*nodes, probe]:
-        ex.add_node(n)
-
-    def spin_while(proc, extra_s=1.0):
-        deadline = time.monotonic() + 120
-        while proc.poll() is None and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.02)
-        end = time.monotonic() + extra_s
-        while time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.02)
-        return proc.wait(timeout=10)
-
+    blocks = g.collect(AccelerationBlock, f"{NS}/blocks", rel,
+                       lambda m: (stamp(m), [c.id for c in m.channels]))
+    diag = g.collect(DiagnosticArray, "/diagnostics", rel)
     try:
         for part, pause in (("a", 3.0), ("b", 1.5)):
             proc = subprocess.Popen([sys.executable, str(HELPERS / "publish_fault_plan.py"),
                                      f"{NS}/accel", part], env=child_env)
-            assert spin_while(proc, pause) == 0           # the publisher died / came back
-        ingest = nodes[0]
+            # the publisher died / came back
+            assert g.spin_while_running(proc, 120, pause, 0.02) == 0
+        ingest = g.nodes[0]
         counts = dict(ingest.monitors[STATION].counts)
         counts["malformed"] = ingest.rejected_malformed
     finally:
-        ex.shutdown()
-        for n in [*nodes, probe]:
-            n.destroy_node()
-        ctx.try_shutdown()
+        g.close()
 
     stamps = fault_stamps()
     last_diag = {kv.key: kv.value for d in diag for s in d.status

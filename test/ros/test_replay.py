@@ -13,7 +13,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from trackvib_msgs.msg import AccelerationBlock  # noqa: E402
 
-from trackvib_ros.ros.suite import make_executor  # noqa: E402
+sys.path.insert(0, str(Path(__file__).parent))
+from graph import Graph  # noqa: E402
 
 BAG = Path(__file__).resolve().parents[2] / "bags" / "metro_tangent_corrugation"
 BAG_T0 = 1_765_000_000  # s, first stamp of the bundled bag
@@ -21,32 +22,20 @@ BAG_T0 = 1_765_000_000  # s, first stamp of the bundled bag
 
 @pytest.mark.parametrize("rate", [1.0, 2.0])
 def test_replay_keeps_timing_and_publishes_clock(child_env, rate):
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, args=["t"])
-    node = rclpy.create_node("replay_probe", context=ctx)
-    arrivals, clocks = [], []
-    node.create_subscription(AccelerationBlock, "/replayed/accel",
-                             lambda m: arrivals.append(time.monotonic()),
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec +
-                                                                      m.clock.nanosec * 1e-9), 100)
-    ex = make_executor("single", ctx)
-    ex.add_node(node)
+    g = Graph(probe="replay_probe")
+    arrivals = g.collect(AccelerationBlock, "/replayed/accel",
+                         QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+                         lambda m: time.monotonic())
+    clocks = g.collect(Clock, "/clock", 100, lambda m: m.clock.sec + m.clock.nanosec * 1e-9)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(BAG),
                              "--rate", str(rate), "--playback-until", "3.0", "--clock", "20",
                              "--wait-for-subscribers", "20", "--delay", "0.5", "--remap",
                              "/trackvib/demo_station/accel:=/replayed/accel"], env=child_env)
     try:
-        deadline = time.monotonic() + 30
-        while proc.poll() is None and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.005)
-        for _ in range(50):
-            ex.spin_once(timeout_sec=0.01)
+        g.spin_while_running(proc, 30, 0.5, 0.005)
     finally:
         proc.wait(timeout=10)
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
+        g.close()
     assert proc.returncode == 0
     assert len(arrivals) == 31                       # 0.0 .. 3.0 s of 0.1 s blocks
     gaps = np.diff(arrivals)
@@ -104,31 +93,20 @@ def test_replay_with_start_offset_keeps_latched_topics(tmp_path, child_env, stor
 
     bag = tmp_path / f"bag_{storage}"
     _make_bag(bag, storage)
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, args=["t"])
-    node = rclpy.create_node("offset_probe", context=ctx)
-    blocks, alerts = [], []
-    node.create_subscription(AccelerationBlock, "/b/accel", blocks.append,
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    node.create_subscription(Alert, "/b/alerts", alerts.append, QoSProfile(
+    g = Graph(probe="offset_probe")
+    blocks = g.collect(AccelerationBlock, "/b/accel",
+                       QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    alerts = g.collect(Alert, "/b/alerts", QoSProfile(
         depth=1, reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    ex = make_executor("single", ctx)
-    ex.add_node(node)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
                              "--start-offset", "2.0", "--wait-for-subscribers", "20",
                              "--delay", "0.5"], env=child_env)
     try:
-        deadline = time.monotonic() + 30
-        while proc.poll() is None and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.01)
-        for _ in range(50):
-            ex.spin_once(timeout_sec=0.01)
+        g.spin_while_running(proc, 30, 0.5, 0.005)
     finally:
         proc.wait(timeout=10)
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
+        g.close()
     assert proc.returncode == 0
     assert [b.sequence for b in blocks] == list(range(20, 31))   # t >= 2.0 s only
     assert [a.reason for a in alerts] == ["latched before the offset"]
@@ -139,28 +117,19 @@ def test_replay_loop_until_interrupted(tmp_path, child_env):
 
     bag = tmp_path / "bag_loop"
     _make_bag(bag, "mcap")
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, args=["t"])
-    node = rclpy.create_node("loop_probe", context=ctx)
-    blocks = []
-    node.create_subscription(AccelerationBlock, "/b/accel", blocks.append,
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    ex = make_executor("single", ctx)
-    ex.add_node(node)
+    g = Graph(probe="loop_probe")
+    blocks = g.collect(AccelerationBlock, "/b/accel",
+                       QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag),
                              "--loop", "--rate", "10", "--wait-for-subscribers", "20",
                              "--topics", "/b/accel"],
                             env=child_env)
     try:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and len(blocks) < 80:
-            ex.spin_once(timeout_sec=0.01)
+        g.spin_until(lambda: len(blocks) >= 80, 30, 0.01)
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=15)
     finally:
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
+        g.close()
     seqs = [b.sequence for b in blocks]
     restarts = [k for k in range(1, len(seqs)) if seqs[k] < seqs[k - 1]]
     assert len(seqs) >= 80 and len(restarts) >= 2          # the bag came round again

@@ -15,9 +15,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from trackvib_msgs.msg import BandLevels, PassBy  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
+from graph import suite_graph  # noqa: E402
 from test_suite_graph import NS, SPEC, run_suite  # noqa: E402
 from trackvib_ros.ros.corrugation import CorrugationNode  # noqa: E402
-from trackvib_ros.ros.suite import make_executor, make_suite  # noqa: E402
+from trackvib_ros.ros.suite import make_executor  # noqa: E402
 
 HELPERS = Path(__file__).parent / "helpers"
 
@@ -51,37 +52,20 @@ def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
     cfg = {"reliable": True, "queue_depth": 30000, "station_id": "imu_station",
            "imu_topics": ["/imu/data"], "imu_block_samples": 200, "imu_location": "rail_foot",
            "f_high_hz": 630.0, "hop_s": 1.0, "baseline_passes": 0}
-    pfile = tmp_path / "params.yaml"
-    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, args=["t", "--ros-args", "--params-file", str(pfile)])
-    nodes = make_suite(NS, context=ctx)
-    probe = rclpy.create_node("probe", context=ctx)
-    bands, passes = [], []
+    g = suite_graph(tmp_path, NS, cfg)
     rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    probe.create_subscription(BandLevels, f"{NS}/band_levels", bands.append, rel)
-    probe.create_subscription(PassBy, f"{NS}/passby", passes.append, rel)
-    ex = make_executor("single", ctx)
-    for n in [*nodes, probe]:
-        ex.add_node(n)
+    bands = g.collect(BandLevels, f"{NS}/band_levels", rel)
+    passes = g.collect(PassBy, f"{NS}/passby", rel)
     proc = subprocess.Popen([sys.executable, str(HELPERS / "publish_imu.py"), "/imu/data",
                              "2000", "12"], env=child_env)
     try:
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline and not (proc.poll() is not None and passes):
-            ex.spin_once(timeout_sec=0.05)
+        g.spin_until(lambda: proc.poll() is not None and passes, 90, 0.05)
         # a loaded host may still hold Imu messages in the queues: drain them (reliable)
-        drain = time.monotonic() + 20
-        while time.monotonic() < drain and nodes[0].blocks_out < 12 * 2000 // 200:
-            ex.spin_once(timeout_sec=0.05)
+        g.spin_until(lambda: g.nodes[0].blocks_out >= 12 * 2000 // 200, 20, 0.05)
     finally:
         proc.wait(timeout=60)
-        ex.shutdown()
-        ingest = nodes[0]
-        blocks_out = ingest.blocks_out
-        for n in [*nodes, probe]:
-            n.destroy_node()
-        ctx.try_shutdown()
+        blocks_out = g.nodes[0].blocks_out
+        g.close()
     assert blocks_out == 12 * 2000 // 200
     assert bands and bands[0].channel_id == "imu_data"
     assert len(passes) == 1

@@ -3,7 +3,6 @@ levels, a corrugation report with the right wavelength, alerts and diagnostics."
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -13,8 +12,10 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy  # noqa: E402
 from trackvib_msgs.msg import Alert, BandLevels, CorrugationReport, PassBy  # noqa: E402
 
-from trackvib_ros.ros.suite import make_executor, make_suite  # noqa: E402
 from trackvib_ros.ros.twin import TwinNode  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from graph import suite_graph  # noqa: E402
 
 HELPER = Path(__file__).parent / "helpers" / "publish_passes.py"
 NS = "/trackvib/test"
@@ -25,42 +26,25 @@ def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None,
     """Run the suite in this process against a publisher process; collect outputs."""
     cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
            "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
-    pfile = tmp_path / "params.yaml"
-    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, args=["test", "--ros-args", "--params-file", str(pfile)])
-    got = {"bands": [], "reports": [], "passes": [], "alerts": [], "diag": []}
-    nodes = make_suite(NS, context=ctx)
-    probe = rclpy.create_node("probe", context=ctx)
+    g = suite_graph(tmp_path, NS, cfg, executor=executor)
     rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    probe.create_subscription(BandLevels, f"{NS}/band_levels", got["bands"].append, rel)
-    probe.create_subscription(CorrugationReport, f"{NS}/corrugation", got["reports"].append, rel)
-    probe.create_subscription(PassBy, f"{NS}/passby", got["passes"].append, rel)
-    probe.create_subscription(Alert, f"{NS}/alerts", got["alerts"].append, latched)
-    probe.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, rel)
-    ex = make_executor(executor, ctx)
-    for n in [*nodes, probe]:
-        ex.add_node(n)
+    got = {"bands": g.collect(BandLevels, f"{NS}/band_levels", rel),
+           "reports": g.collect(CorrugationReport, f"{NS}/corrugation", rel),
+           "passes": g.collect(PassBy, f"{NS}/passby", rel),
+           "alerts": g.collect(Alert, f"{NS}/alerts", latched),
+           "diag": g.collect(DiagnosticArray, "/diagnostics", rel)}
     proc = subprocess.Popen([sys.executable, str(HELPER), f"{NS}/accel", json.dumps(spec)],
                             env=child_env)
     try:
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.05)
-            if proc.poll() is not None and (until is None or until(got)):
-                end = time.monotonic() + 1.5
-                while time.monotonic() < end:
-                    ex.spin_once(timeout_sec=0.05)
-                break
+        if g.spin_until(lambda: proc.poll() is not None and (until is None or until(got)),
+                        seconds, 0.05):
+            g.spin_for(1.5, 0.05)
     finally:
         proc.wait(timeout=60)
-        ex.shutdown()
-        for n in [*nodes, probe]:
-            n.destroy_node()
-        ctx.try_shutdown()
-    return got, nodes
+        g.close()
+    return got, g.nodes
 
 
 SPEC = {"speed_kmh": 60, "fs": 25600, "duration_s": 12, "block": 2560,

@@ -34,58 +34,57 @@ class Scenario:
     build: object          # (speed_m_s, depth_scale, seed) -> SimConfig without rate override
 
 
+NOISE_ASD = 0.002      # m/s^2/sqrt(Hz), sensor noise of every scenario
+
+
+def _station(track: str, vehicle, v: float, seed: int, rail_fs: float, *,
+             support_fs: float = 0.0, under: tuple = (), rough=(), **options) -> SimConfig:
+    """A scenario's config: rail at mid-span (and over the support when ``support_fs``),
+    the channel under the rail ``under`` = (id, kind, full scale), the rail roughness
+    ``rough`` on top of the background roughness (seeded), sensor noise NOISE_ASD."""
+    tr = preset(track)
+    sensors = [Sensor(id="rail_mid", offset_m=tr.support.spacing_m / 2, full_scale_m_s2=rail_fs)]
+    if support_fs:
+        sensors.append(Sensor(id="rail_support", offset_m=0.0, full_scale_m_s2=support_fs))
+    if under:
+        sensors.append(Sensor(id=under[0], kind=under[1], full_scale_m_s2=under[2]))
+    return SimConfig(track=tr, vehicle=vehicle, speed_m_s=v, sensors=tuple(sensors),
+                     rail_roughness=(background_roughness(seed), *rough),
+                     noise_asd_m_s2_rthz=NOISE_ASD, seed=seed, **options)
+
+
 def _metro_tangent(v, depth_scale, seed):
-    return SimConfig(
-        track=preset("metro-tangent-dtvi"), vehicle=metro_type_a(), speed_m_s=v,
-        sensors=(Sensor(id="rail_mid", offset_m=0.3, full_scale_m_s2=5000.0),
-                 Sensor(id="rail_support", offset_m=0.0, full_scale_m_s2=5000.0),
-                 Sensor(id="sleeper", kind="sleeper", full_scale_m_s2=500.0)),
-        rail_roughness=(background_roughness(seed),
-                        Corrugation(wavelength_m=1 / 30, depth_m=20e-6 * depth_scale),
-                        Corrugation(wavelength_m=1 / 60, depth_m=10e-6 * depth_scale)),
-        noise_asd_m_s2_rthz=0.002, seed=seed)
+    return _station("metro-tangent-dtvi", metro_type_a(), v, seed, 5000.0, support_fs=5000.0,
+                    under=("sleeper", "sleeper", 500.0),
+                    rough=(Corrugation(wavelength_m=1 / 30, depth_m=20e-6 * depth_scale),
+                           Corrugation(wavelength_m=1 / 60, depth_m=10e-6 * depth_scale)))
 
 
 def _beijing(v, depth_scale, seed):
-    return SimConfig(
-        track=preset("beijing-ladder"), vehicle=beijing_metro(), speed_m_s=v,
-        sensors=(Sensor(id="rail_mid", offset_m=0.3125, full_scale_m_s2=2000.0),
-                 Sensor(id="ladder_beam", kind="beam", full_scale_m_s2=500.0)),
-        rail_roughness=(background_roughness(seed),
-                        Corrugation(wavelength_m=0.08, depth_m=0.1e-3 * depth_scale)),
-        f_max_hz=3000.0, approach_m=4.0, departure_m=4.0, noise_asd_m_s2_rthz=0.002,
-        seed=seed)
+    return _station("beijing-ladder", beijing_metro(), v, seed, 2000.0,
+                    under=("ladder_beam", "beam", 500.0),
+                    rough=(Corrugation(wavelength_m=0.08, depth_m=0.1e-3 * depth_scale),),
+                    f_max_hz=3000.0, approach_m=4.0, departure_m=4.0)
 
 
 def _nanjing(v, depth_scale, seed):
-    return SimConfig(
-        track=preset("nanjing-elastic-block"), vehicle=nanjing_half_vehicle(), speed_m_s=v,
-        sensors=(Sensor(id="rail_mid", offset_m=0.2725, full_scale_m_s2=2000.0),
-                 Sensor(id="block", kind="sleeper", full_scale_m_s2=500.0)),
-        rail_roughness=(us_class_roughness(6, (1.0, 30.0), seed=seed),
-                        background_roughness(seed + 1)),
-        noise_asd_m_s2_rthz=0.002, seed=seed)
+    # the background roughness takes seed, the US class 6 irregularity seed + 1
+    return _station("nanjing-elastic-block", nanjing_half_vehicle(), v, seed, 2000.0,
+                    under=("block", "sleeper", 500.0),
+                    rough=(us_class_roughness(6, (1.0, 30.0), seed=seed + 1),))
 
 
 def _curve_polygon(v, depth_scale, seed):
-    return SimConfig(
-        track=preset("metro-curve-dtvi"), vehicle=metro_type_a(), speed_m_s=v,
-        sensors=(Sensor(id="rail_mid", offset_m=0.3125, full_scale_m_s2=2000.0),
-                 Sensor(id="sleeper", kind="sleeper", full_scale_m_s2=500.0)),
-        rail_roughness=(background_roughness(seed),),
-        wheel_roughness=(Polygon(order=6, amplitude_m=0.1e-3 * depth_scale, wheels=(0,)),),
-        noise_asd_m_s2_rthz=0.002, seed=seed)
+    return _station("metro-curve-dtvi", metro_type_a(), v, seed, 2000.0,
+                    under=("sleeper", "sleeper", 500.0),
+                    wheel_roughness=(Polygon(order=6, amplitude_m=0.1e-3 * depth_scale,
+                                             wheels=(0,)),))
 
 
 def _crts(damper: bool):
     def build(v, depth_scale, seed):
-        return SimConfig(
-            track=preset("crts2-slab-damper-1000" if damper else "crts2-slab"),
-            vehicle=high_speed_emu(), speed_m_s=v,
-            sensors=(Sensor(id="rail_mid", offset_m=0.325, full_scale_m_s2=10000.0),
-                     Sensor(id="rail_support", offset_m=0.0, full_scale_m_s2=10000.0)),
-            rail_roughness=(background_roughness(seed),),
-            approach_m=8.0, departure_m=8.0, noise_asd_m_s2_rthz=0.002, seed=seed)
+        return _station("crts2-slab-damper-1000" if damper else "crts2-slab", high_speed_emu(),
+                        v, seed, 10000.0, support_fs=10000.0, approach_m=8.0, departure_m=8.0)
     return build
 
 

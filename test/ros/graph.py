@@ -1,0 +1,73 @@
+"""Shared harness of the in-process ROS tests: nodes and a probe node in a fresh context
+and one single-threaded executor (real rclpy), with the spin loops the tests need."""
+import json
+import time
+
+import rclpy
+
+from trackvib_ros.ros.suite import make_executor, make_suite
+
+
+def params_args(tmp_path, cfg: dict) -> list:
+    """rclpy init args applying ``cfg`` to every node (a parameter file in tmp_path)."""
+    pfile = tmp_path / "params.yaml"
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": cfg}}))
+    return ["t", "--ros-args", "--params-file", str(pfile)]
+
+
+class Graph:
+    def __init__(self, args=("t",), probe: str = "probe", executor: str = "single"):
+        self.ctx = rclpy.context.Context()
+        rclpy.init(context=self.ctx, args=list(args))
+        self.nodes = []
+        self.probe = rclpy.create_node(probe, context=self.ctx)
+        self.ex = make_executor(executor, self.ctx)
+        self.ex.add_node(self.probe)
+
+    def add(self, *nodes):
+        for n in nodes:
+            self.nodes.append(n)
+            self.ex.add_node(n)
+        return nodes
+
+    def collect(self, cls, topic: str, qos, transform=None) -> list:
+        """A list that fills with the messages (or transform(message)) on ``topic``."""
+        got = []
+        self.probe.create_subscription(
+            cls, topic, got.append if transform is None else lambda m: got.append(transform(m)),
+            qos)
+        return got
+
+    def spin_for(self, seconds: float, step: float = 0.02) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=step)
+
+    def spin_until(self, done, timeout_s: float, step: float = 0.02) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if done():
+                return True
+            self.ex.spin_once(timeout_sec=step)
+        return done()
+
+    def spin_while_running(self, proc, timeout_s: float = 60.0, extra_s: float = 0.5,
+                           step: float = 0.01) -> int:
+        """Spin until the child process ``proc`` exits, then ``extra_s`` more; its code."""
+        self.spin_until(lambda: proc.poll() is not None, timeout_s, step)
+        self.spin_for(extra_s, step)
+        return proc.wait(timeout=10)
+
+    def close(self) -> None:
+        self.ex.shutdown()
+        for n in [*self.nodes, self.probe]:
+            n.destroy_node()
+        self.ctx.try_shutdown()
+
+
+def suite_graph(tmp_path, namespace: str, cfg: dict, probe: str = "probe",
+                executor: str = "single") -> Graph:
+    """The five suite nodes under ``namespace`` with ``cfg`` applied, and a probe."""
+    g = Graph(params_args(tmp_path, cfg), probe, executor)
+    g.add(*make_suite(namespace, context=g.ctx))
+    return g
