@@ -70,8 +70,12 @@ def test_dask_equals_serial_survives_a_killed_worker_and_skips_reruns(bags, tmp_
 
     par = run_batch(found, tmp_path / "dask", workers=2, on_result=kill_one)
     assert killed and sorted(r["bag"] for r in par) == sorted(str(b) for b in found)
-    assert all(r["status"] == "analysed" for r in par), [r for r in par
-                                                         if r["status"] != "analysed"]
+    # a task whose worker died after marking its bag done reruns and finds it done:
+    # "skipped" is then the right answer; nothing may fail
+    statuses = [r["status"] for r in par]
+    assert set(statuses) <= {"analysed", "skipped"} and statuses.count("skipped") <= 2, \
+        [r for r in par if r["status"] != "analysed"]
+    assert len(list((tmp_path / "dask" / "_done").glob("*.json"))) == 20
     assert len({r["pid"] for r in par}) >= 2                      # really on the workers
     a, b = rows_without_paths(tmp_path / "serial"), rows_without_paths(tmp_path / "dask")
     assert len(a) == 20 and a == b
