@@ -12,11 +12,11 @@ from .harness import Row, measure
 
 def run(quick: bool) -> list[Row]:
     from trackvib_ros.core.blocks import Block, Channel, Location
-    from trackvib_ros.core.pass_analysis import PassAnalyser, PassAnalysisConfig
-    from trackvib_ros.core.pass_stream import PassStream
-    from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+    from trackvib_ros.core.pipeline.passes import PassAnalyser, PassAnalysisConfig
+    from trackvib_ros.core.pipeline.pass_stream import PassStream
+    from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
     from trackvib_ros.core.track.presets import preset
-    from trackvib_ros.core.twin import Twin
+    from trackvib_ros.core.pipeline.twin import Twin
 
     fs, n_blk = 25600.0, 2560
     chans, data = [], []

@@ -16,7 +16,7 @@ from .harness import Row
 
 def _bags(root: Path, n: int) -> list[Path]:
     from trackvib_ros.core.blocks import Block, Channel, Location
-    from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+    from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
     from trackvib_ros.io.bags import write_blocks
 
     ch = (Channel("rail_mid", Location.RAIL_FOOT), Channel("sleeper", Location.SLEEPER))

@@ -18,9 +18,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _spectral_cost(n_ch: int, fs: float, seconds: float, quick: bool) -> tuple[float, float]:
-    from trackvib_ros.core.bands import PsdBandIntegrator, band_set
-    from trackvib_ros.core.filterbank import FilterBank
-    from trackvib_ros.core.spectra import StreamingWelch, WelchConfig
+    from trackvib_ros.core.signal.bands import PsdBandIntegrator, band_set
+    from trackvib_ros.core.signal.filterbank import FilterBank
+    from trackvib_ros.core.signal.spectra import StreamingWelch, WelchConfig
 
     x = np.random.default_rng(1).standard_normal((n_ch, int(fs * seconds))).astype(np.float32)
     bands = band_set(10, fs / 2.56)
@@ -65,7 +65,7 @@ def _bag_copies(src: Path, dst: Path, copies: int) -> float:
 
 
 def _analyze_cost(bag: Path) -> float:
-    from trackvib_ros.core.station import StationAnalysis
+    from trackvib_ros.core.pipeline.station import StationAnalysis
     from trackvib_ros.core.track.presets import preset
     from trackvib_ros.io.records import analyze_into
 

@@ -42,7 +42,7 @@ def _sim_rows(quick: bool) -> list[Row]:
 def _analyze_rows(quick: bool) -> list[Row]:
     from rosbags.highlevel import AnyReader
 
-    from trackvib_ros.core.station import StationAnalysis
+    from trackvib_ros.core.pipeline.station import StationAnalysis
     from trackvib_ros.core.track.presets import preset
     from trackvib_ros.io.bags import read_blocks
     from trackvib_ros.io.records import analyze_into

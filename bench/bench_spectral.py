@@ -28,9 +28,9 @@ def _signal(n_ch: int, seconds: float) -> np.ndarray:
 
 
 def run(quick: bool) -> list[Row]:
-    from trackvib_ros.core.bands import PsdBandIntegrator, band_set
-    from trackvib_ros.core.filterbank import FilterBank
-    from trackvib_ros.core.spectra import StreamingWelch, WelchConfig
+    from trackvib_ros.core.signal.bands import PsdBandIntegrator, band_set
+    from trackvib_ros.core.signal.filterbank import FilterBank
+    from trackvib_ros.core.signal.spectra import StreamingWelch, WelchConfig
 
     rows = []
     bands = band_set(10, 10000)

@@ -44,7 +44,7 @@ def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single",
 
     from trackvib_msgs.msg import AccelerationBlock, CorrugationReport
     from trackvib_ros.core.blocks import Block, Channel, Location
-    from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+    from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
     from trackvib_ros.io.messages import stamp_to_ns
     from trackvib_ros.ros.conversions import block_to_msg
     from trackvib_ros.ros.qos import events_qos, stream_qos

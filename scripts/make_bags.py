@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from trackvib_ros.core.blocks import Block, Channel, Location
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 from trackvib_ros.io.bags import write_blocks
 
 FS = 12800.0

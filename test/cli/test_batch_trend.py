@@ -13,7 +13,7 @@ import pytest
 from trackvib_ros.cli.batch import run_batch, worker_pids
 from trackvib_ros.cli.main import main
 from trackvib_ros.core.blocks import Block, Channel, Location
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 from trackvib_ros.io.bags import write_blocks
 from trackvib_ros.io.batch import find_bags, read_dataset
 

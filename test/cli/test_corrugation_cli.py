@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 
 
 def write(path, **kw):

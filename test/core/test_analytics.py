@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from trackvib_ros.core.alerts import (SEVERITY_ALARM, SEVERITY_OK, SEVERITY_WARNING, Alert,
+from trackvib_ros.core.pipeline.alerts import (SEVERITY_ALARM, SEVERITY_OK, SEVERITY_WARNING, Alert,
                                       AlertManager, AlertPolicy)
 from trackvib_ros.core.blocks import Block, Channel, Location
-from trackvib_ros.core.corrugation import (Baseline, corrugation_risk, frequency_fixing,
+from trackvib_ros.core.pipeline.corrugation import (Baseline, corrugation_risk, frequency_fixing,
                                            passing_analysis)
-from trackvib_ros.core.faults import FAULT_KINDS, FaultConfig, FaultMonitor
-from trackvib_ros.core.passby import PassbyConfig, detect_passes
-from trackvib_ros.core.spectra import StreamingWelch, WelchConfig
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper, truth_pass_window
+from trackvib_ros.core.pipeline.faults import FAULT_KINDS, FaultConfig, FaultMonitor
+from trackvib_ros.core.pipeline.passby import PassbyConfig, detect_passes
+from trackvib_ros.core.signal.spectra import StreamingWelch, WelchConfig
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper, truth_pass_window
 
 RES = {"pinned_pinned": 1000.0, "p2": 50.0}
 

@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from trackvib_ros.core.bands import band_set
+from trackvib_ros.core.signal.bands import band_set
 from trackvib_ros.core.errors import ConfigError, InputError
-from trackvib_ros.core.filterbank import FilterBank
-from trackvib_ros.core.levels import A0_M_S2, level_db
+from trackvib_ros.core.signal.filterbank import FilterBank
+from trackvib_ros.core.signal.levels import A0_M_S2, level_db
 
 
 @pytest.mark.parametrize("fs", [25600.0, 51200.0, 12800.0, 2048.0, 1024.0])

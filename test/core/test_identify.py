@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from trackvib_ros.core.errors import InputError
-from trackvib_ros.core.identify import Cusum, fit_support
-from trackvib_ros.core.spectra import StreamingWelch, WelchConfig
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.core.pipeline.identify import Cusum, fit_support
+from trackvib_ros.core.signal.spectra import StreamingWelch, WelchConfig
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 
 
 def fit_pass(kp, seed, fs=25600.0, duration=8.0):

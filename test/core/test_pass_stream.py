@@ -2,8 +2,8 @@
 import numpy as np
 
 from trackvib_ros.core.blocks import Block, Channel, Location
-from trackvib_ros.core.pass_stream import PassStream
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.core.pipeline.pass_stream import PassStream
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 
 FS = 5120.0
 N = 512

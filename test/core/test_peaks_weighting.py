@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from trackvib_ros.core.errors import InputError
-from trackvib_ros.core.peaks import find_peaks, noise_floor
-from trackvib_ros.core.spectra import WelchConfig, welch_psd
-from trackvib_ros.core.standards.iso2631 import wk_response
+from trackvib_ros.core.signal.peaks import find_peaks, noise_floor
+from trackvib_ros.core.signal.spectra import WelchConfig, welch_psd
+from trackvib_ros.core.signal.standards.iso2631 import wk_response
 
 FS = 25600.0
 

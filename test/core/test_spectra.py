@@ -4,7 +4,7 @@ import pytest
 import scipy.signal
 
 from trackvib_ros.core.errors import ConfigError, InputError
-from trackvib_ros.core.spectra import StreamingWelch, WelchConfig, welch_psd
+from trackvib_ros.core.signal.spectra import StreamingWelch, WelchConfig, welch_psd
 
 FS = 25600.0
 

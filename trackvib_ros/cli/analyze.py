@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from .. import __version__
-from ..core.station import StationAnalysis, StationConfig
+from ..core.pipeline.station import StationAnalysis, StationConfig
 from ..io.bags import BagError, bag_info
 from ..io.records import analyze_into
 from ..io.report_html import write_report

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..core.corrugation import Baseline, analyse_record, corrugation_risk
+from ..core.pipeline.corrugation import Baseline, analyse_record, corrugation_risk
 from ..io.arrays import load_columns
 
 
@@ -52,7 +52,7 @@ def run(args) -> int:
     resonances = None
     if args.preset:
         from ..core.track.presets import preset
-        from ..core.twin import Twin
+        from ..core.pipeline.twin import Twin
         resonances = Twin(preset(args.preset)).resonances
     baseline = Baseline()
     for path in args.baseline:

@@ -133,7 +133,7 @@ def run(args) -> int:
         print(f"  pass {r['pass_id']} {r['channel']}: risk {r['risk']:.2f}  {r['verdict']}")
     print(f"recorded {bag.count} messages to {out / 'suite_output'}; report {out / 'report.json'}")
     # the offline report of the same bag (the analyze verb's core and HTML report)
-    from ..core.station import StationConfig
+    from ..core.pipeline.station import StationConfig
     from ..io.tracks import load_track
     from .analyze import analyze_bags
     offline = analyze_bags([args.bag], out / "offline", load_track("metro-tangent-dtvi"),

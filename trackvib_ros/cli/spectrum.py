@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..core.summary import summarize
+from ..core.signal.summary import summarize
 from ..io.arrays import load_columns
 
 

@@ -11,7 +11,7 @@ import json
 import math
 from collections import defaultdict
 
-from ..core.network import trend
+from ..core.pipeline.network import trend
 from ..io.batch import read_dataset
 
 QUANTITIES = {"pad_stiffness_n_m": ("pad stiffness", "N/m", False),

@@ -18,7 +18,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ..core.station import StationAnalysis, StationConfig
+from ..core.pipeline.station import StationAnalysis, StationConfig
 from .bags import BagError
 from .records import analyze_into
 from .tracks import load_track

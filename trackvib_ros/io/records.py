@@ -14,7 +14,7 @@ from typing import Iterator
 
 from ..core.blocks import Block
 from ..core.errors import ConfigError, InputError
-from ..core.imu import channel_id_for_topic, imu_block, imu_channel
+from ..core.pipeline.imu import channel_id_for_topic, imu_block, imu_channel
 from rosbags.serde import SerdeError
 
 from .bags import BagError, read_messages

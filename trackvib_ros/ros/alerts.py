@@ -13,7 +13,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 from trackvib_msgs.msg import Alert as AlertMsg, TrackModelState
 
-from ..core.alerts import AlertManager, AlertPolicy
+from ..core.pipeline.alerts import AlertManager, AlertPolicy
 from .conversions import alert_from_msg, alert_to_msg
 from .params import ParamNode, ParamSpec
 from .qos import events_qos, latched_qos

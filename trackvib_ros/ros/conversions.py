@@ -13,9 +13,9 @@ from std_msgs.msg import Header
 from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg, BandLevels, ChannelInfo, \
     Spectrum
 
-from ..core.alerts import Alert
+from ..core.pipeline.alerts import Alert
 from ..core.blocks import Block
-from ..core.levels import A0_M_S2, REFERENCE_UNIT
+from ..core.signal.levels import A0_M_S2, REFERENCE_UNIT
 from ..io.messages import (block_fields, block_from_msg, channel_fields, ns_to_sec_nanosec,
                            stamp_to_ns)
 

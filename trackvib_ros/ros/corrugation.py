@@ -12,10 +12,10 @@ from std_msgs.msg import Float64
 from trackvib_msgs.msg import (AccelerationBlock, Alert as AlertMsg, CorrugationReport, PassBy,
                                SpectralPeak, Spectrum, TrackModelState)
 
-from ..core.pass_analysis import PassAnalyser, PassAnalysisConfig, verdict
-from ..core.pass_stream import PassStream
-from ..core.passby import PassbyConfig
-from ..core.spectra import WelchConfig
+from ..core.pipeline.passes import PassAnalyser, PassAnalysisConfig, verdict
+from ..core.pipeline.pass_stream import PassStream
+from ..core.pipeline.passby import PassbyConfig
+from ..core.signal.spectra import WelchConfig
 from .conversions import (alert_to_msg, block_from_msg, float32_array, float64_array, header,
                           ns_to_time, spectrum_to_msg)
 from .params import ParamNode, ParamSpec

@@ -13,11 +13,11 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg
 
-from ..core.alerts import SEVERITY_OK, SEVERITY_WARNING, Alert
+from ..core.pipeline.alerts import SEVERITY_OK, SEVERITY_WARNING, Alert
 from ..core.blocks import Block, Location
 from ..core.errors import InputError
-from ..core.faults import FaultConfig, FaultMonitor
-from ..core.imu import imu_block, imu_channel
+from ..core.pipeline.faults import FaultConfig, FaultMonitor
+from ..core.pipeline.imu import imu_block, imu_channel
 from ..io.messages import stamp_to_ns
 from .conversions import alert_to_msg, block_from_msg, block_to_msg
 from .params import ParamNode, ParamSpec

@@ -17,7 +17,7 @@ from std_msgs.msg import Header
 from trackvib_msgs.msg import (Alert, CorrugationReport, NetworkSummary, PassBy, SiteStatus,
                                TrackModelState)
 
-from ..core.network import SiteTable
+from ..core.pipeline.network import SiteTable
 from ..io.messages import stamp_to_ns
 from .conversions import ns_to_time
 from .params import ParamNode, ParamSpec

@@ -12,11 +12,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 from trackvib_msgs.msg import AccelerationBlock, BandLevels, Spectrum
 
-from ..core.bands import PsdBandIntegrator, band_set
+from ..core.signal.bands import PsdBandIntegrator, band_set
 from ..core.blocks import Block
-from ..core.filterbank import FilterBank
-from ..core.levels import level_db
-from ..core.spectra import StreamingWelch, WelchConfig
+from ..core.signal.filterbank import FilterBank
+from ..core.signal.levels import level_db
+from ..core.signal.spectra import StreamingWelch, WelchConfig
 from .conversions import band_levels_to_msg, block_from_msg, spectrum_to_msg
 from .params import ParamNode, ParamSpec
 from .qos import stream_qos

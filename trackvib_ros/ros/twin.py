@@ -13,7 +13,7 @@ import numpy as np
 from trackvib_msgs.msg import Alert as AlertMsg, Resonance, Spectrum, TrackModelState
 
 from ..core.errors import TrackvibError
-from ..core.twin import Twin
+from ..core.pipeline.twin import Twin
 from ..io.messages import float32_view, stamp_to_ns
 from ..io.tracks import load_track
 from .conversions import alert_to_msg, float64_array, header

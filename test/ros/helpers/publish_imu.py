@@ -10,7 +10,7 @@ import time
 from child_publisher import publish_all
 from sensor_msgs.msg import Imu
 
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 from trackvib_ros.ros.conversions import ns_to_time
 
 

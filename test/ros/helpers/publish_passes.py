@@ -16,7 +16,7 @@ from child_publisher import publish_all
 
 from trackvib_msgs.msg import AccelerationBlock
 from trackvib_ros.core.blocks import Block, Channel, Location
-from trackvib_ros.core.synthetic import PassScenario, rail_and_sleeper
+from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
 from trackvib_ros.ros.conversions import block_to_msg
 
 CHANNELS = (Channel("rail_mid", Location.RAIL_FOOT, full_scale_m_s2=2000.0),

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..bands import band_set
+from ..signal.bands import band_set
 from .blas import single_blas_thread
 from .cell import Cell, build_cell
 from .description import Track

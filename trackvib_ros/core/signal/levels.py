@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 A0_M_S2 = 1e-6  # ISO 1683 reference acceleration, m/s^2
 REFERENCE_UNIT = "m/s^2"

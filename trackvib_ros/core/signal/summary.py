@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bands import PsdBandIntegrator, band_set
-from .errors import InputError
+from ..errors import InputError
 from .filterbank import FilterBank
 from .levels import level_db, rms
 from .peaks import Peak, find_peaks

@@ -18,7 +18,7 @@ import scipy.ndimage
 import scipy.signal
 import scipy.stats
 
-from .errors import InputError
+from ..errors import InputError
 from .levels import level_db
 
 

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.signal
 
 from .bands import BandSet
-from .errors import ConfigError, InputError
+from ..errors import ConfigError, InputError
 from .spectra import check_finite
 from .standards import iec61260
 

@@ -12,11 +12,11 @@ import dataclasses
 import math
 
 from .alerts import SEVERITY_ALARM, SEVERITY_OK, Alert
-from .errors import InputError
+from ..errors import InputError
 from .identify import NAMES, UNITS, Cusum, SupportFit, fit_support
-from .track.description import Foundation, Support, Track
-from .track.periodic import PeriodicResult, analyse
-from .track.resonances import Resonance, resonance_table
+from ..track.description import Foundation, Support, Track
+from ..track.periodic import PeriodicResult, analyse
+from ..track.resonances import Resonance, resonance_table
 
 
 class Twin:

@@ -32,11 +32,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.stats
 
-from .bands import PsdBandIntegrator, band_rms, band_set
-from .errors import InputError
-from .levels import level_db
-from .peaks import Peak, find_peaks
-from .spectra import StreamingWelch, WelchConfig, check_finite
+from ..signal.bands import PsdBandIntegrator, band_rms, band_set
+from ..errors import InputError
+from ..signal.levels import level_db
+from ..signal.peaks import Peak, find_peaks
+from ..signal.spectra import StreamingWelch, WelchConfig, check_finite
 
 EN13231_BANDS_M = ((0.010, 0.030), (0.030, 0.100), (0.100, 0.300), (0.300, 1.000))
 TONAL_EXCESS_MID_DB = 8.0

@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 
 
 from .alerts import SEVERITY_ALARM, SEVERITY_OK, SEVERITY_WARNING, Alert
-from .blocks import Channel
+from ..blocks import Channel
 from .corrugation import (Baseline, FixingResult, PassAnalysis, Risk, corrugation_risk,
                           frequency_fixing, passing_analysis)
 from .pass_stream import CompletedPass
-from .spectra import StreamingWelch, WelchConfig
+from ..signal.spectra import StreamingWelch, WelchConfig
 
 
 @dataclass(frozen=True, kw_only=True)

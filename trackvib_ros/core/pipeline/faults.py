@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .blocks import Block
+from ..blocks import Block
 
 FAULT_KINDS = ("nan", "clipping", "flat_line", "dead_channel", "sequence_gap", "sequence_repeat",
                "sequence_restart", "stamp_jump", "timing_jitter", "rate_mismatch",

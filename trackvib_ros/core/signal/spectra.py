@@ -23,7 +23,7 @@ import numpy as np
 import scipy.fft
 import scipy.signal
 
-from .errors import ConfigError, InputError
+from ..errors import ConfigError, InputError
 
 DETRENDS = ("constant", "linear", "none")
 SCALINGS = ("density", "spectrum")

@@ -14,15 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bands import band_rms, band_set
-from .blocks import Block
-from .errors import TrackvibError
-from .levels import level_db
-from .pass_analysis import PassAnalyser, PassAnalysisConfig, verdict
+from ..signal.bands import band_rms, band_set
+from ..blocks import Block
+from ..errors import TrackvibError
+from ..signal.levels import level_db
+from .passes import PassAnalyser, PassAnalysisConfig, verdict
 from .pass_stream import PassStream
 from .passby import PassbyConfig
-from .spectra import StreamingWelch, WelchConfig
-from .track.description import Track
+from ..signal.spectra import StreamingWelch, WelchConfig
+from ..track.description import Track
 from .twin import Twin
 
 SEVERITY = {0: "OK", 1: "INFO", 2: "WARNING", 3: "ALARM"}

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from .errors import ConfigError, InputError
-from .spectra import check_finite
+from ..errors import ConfigError, InputError
+from ..signal.spectra import check_finite
 
 SMOOTH = 5   # envelope windows averaged before the axle peaks are sought
 AMBIENT_PERCENTILE = 10.0

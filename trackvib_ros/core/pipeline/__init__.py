@@ -1,0 +1,1 @@
+"""The station pipeline: ingest, spectral, pass, twin and alert stages (numpy/scipy)."""

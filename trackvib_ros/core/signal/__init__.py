@@ -1,0 +1,1 @@
+"""Signal processing: spectra, bands, levels, filter bank, peaks, standards (numpy/scipy)."""

@@ -1,0 +1,1 @@
+"""Test and benchmark support: synthetic signals with known truth (numpy only)."""
