@@ -12,11 +12,11 @@ from .harness import Row, measure
 
 def run(quick: bool) -> list[Row]:
     from trackvib_ros.core.blocks import Block, Channel, Location
-    from trackvib_ros.core.pipeline.passes import PassAnalyser, PassAnalysisConfig
-    from trackvib_ros.core.pipeline.pass_stream import PassStream
+    from trackvib_ros.core.pipeline.config import PassConfig, TwinConfig
+    from trackvib_ros.core.pipeline.passes import PassStage
     from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
     from trackvib_ros.core.track.presets import preset
-    from trackvib_ros.core.pipeline.twin import Twin
+    from trackvib_ros.core.pipeline.twin import TwinStage
 
     fs, n_blk = 25600.0, 2560
     chans, data = [], []
@@ -29,15 +29,15 @@ def run(quick: bool) -> list[Row]:
     x = np.vstack(data).astype(np.float32)
     blocks = [Block("b", i, i * 100_000_000, fs, tuple(chans), x[:, i * n_blk:(i + 1) * n_blk])
               for i in range(x.shape[1] // n_blk)]
-    twin = Twin(preset("metro-tangent-dtvi"))
+    twin = TwinStage(TwinConfig(), preset("metro-tangent-dtvi"))
 
     def one_pass():
-        stream, analyser = PassStream(), PassAnalyser(PassAnalysisConfig(baseline_passes=0))
-        done = [cp for b in blocks for cp in stream.feed(b)]
+        stage = PassStage(PassConfig(baseline_passes=0))
+        stage.set_resonances(twin.resonances.items())
+        done = [res for b in blocks for res in stage.feed(b)]
         assert len(done) == 1
-        res = analyser.analyse(done[0], tuple(chans), twin.resonances)
-        for rail, sup, f, h1, coh, _ in res.transmissibility:
-            twin.refit(f, h1, coh, 0, f"{rail}->{sup}")
+        for tr in done[0].transmissibility:
+            twin.feed(tr)
 
     t = measure(one_pass, repeats=2 if quick else 5)
     w = measure(lambda: scipy.signal.welch(x, fs, nperseg=4096), repeats=3 if quick else 7)

@@ -34,7 +34,7 @@ def _bags(root: Path, n: int) -> list[Path]:
 
 
 def run(quick: bool) -> list[Row]:
-    from trackvib_ros.cli.batch import run_batch
+    from trackvib_ros.io.cluster import run_batch
 
     n = 8 if quick else 24
     tmp = Path(tempfile.mkdtemp())
@@ -51,7 +51,7 @@ def run(quick: bool) -> list[Row]:
                     Client(cluster) as client:
                 run_batch(bags[:w], tmp / f"warm{w}", client=client)      # imports, caches
                 t0 = time.perf_counter()
-                res = run_batch(bags, tmp / f"dask{w}", client=client)
+                res = run_batch(bags, tmp / f"dask{w}", client=client).bags
                 rate = n / (time.perf_counter() - t0) * 60
             ok = sum(r["status"] == "analysed" for r in res)
             rows.append(Row("batch", f"analyze --dataset, {n} bags of 40 s, {w} Dask "

@@ -34,7 +34,10 @@ def ros_context():
 def python_env() -> dict:
     """Environment for child processes: same domain, same interpreter set-up."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    # the repo (trackvib_ros) and test/ (the ``support`` package: helpers run as
+    # ``python -m support.publish_passes``)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), str(ROOT / "test"),
+                                         env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     return env
 
 

@@ -17,6 +17,7 @@ string station_id
 string channel_id
 # The response channel of a pair quantity; empty for auto-spectra.
 string response_channel_id
+uint64 pass_id                     # the pass the spectrum covers (0: a running estimate, not one pass)
 uint8 quantity
 # Frequency of values[0], Hz, and bin spacing, Hz: f_k = start_frequency_hz + k * resolution_hz.
 float64 start_frequency_hz

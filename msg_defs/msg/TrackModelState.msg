@@ -18,3 +18,6 @@ float64[] bounding_frequencies_hz
 # Quality of the last fit, 0-1 (coefficient of determination; NaN before the first fit).
 float32 fit_quality
 uint32 passes_fitted
+# The pass and rail->support pair of the latest fit (0 and empty before the first fit).
+uint64 last_fit_pass_id
+string last_fit_pair

@@ -10,7 +10,7 @@ import signal
 import numpy as np
 import pytest
 
-from trackvib_ros.cli.batch import run_batch, worker_pids
+from trackvib_ros.io.cluster import run_batch, worker_pids
 from trackvib_ros.cli.main import main
 from trackvib_ros.core.blocks import Block, Channel, Location
 from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper
@@ -58,7 +58,7 @@ def rows_without_paths(dataset):
 def test_dask_equals_serial_survives_a_killed_worker_and_skips_reruns(bags, tmp_path):
     found = find_bags([str(bags)])
     assert len(found) == 20
-    serial = run_batch(found, tmp_path / "serial", workers=0)
+    serial = run_batch(found, tmp_path / "serial", workers=0).bags
     assert [r["status"] for r in serial] == ["analysed"] * 20
     killed = []
 
@@ -68,7 +68,7 @@ def test_dask_equals_serial_survives_a_killed_worker_and_skips_reruns(bags, tmp_
             os.kill(pid, signal.SIGKILL)
             killed.append(pid)
 
-    par = run_batch(found, tmp_path / "dask", workers=2, on_result=kill_one)
+    par = run_batch(found, tmp_path / "dask", workers=2, on_result=kill_one).bags
     assert killed and sorted(r["bag"] for r in par) == sorted(str(b) for b in found)
     # a task whose worker died after marking its bag done reruns and finds it done:
     # "skipped" is then the right answer; nothing may fail
@@ -79,7 +79,7 @@ def test_dask_equals_serial_survives_a_killed_worker_and_skips_reruns(bags, tmp_
     assert len({r["pid"] for r in par}) >= 2                      # really on the workers
     a, b = rows_without_paths(tmp_path / "serial"), rows_without_paths(tmp_path / "dask")
     assert len(a) == 20 and a == b
-    again = run_batch(found, tmp_path / "dask", workers=0)
+    again = run_batch(found, tmp_path / "dask", workers=0).bags
     assert [r["status"] for r in again] == ["skipped"] * 20
     parts = sorted(p.relative_to(tmp_path / "dask" / "passes").parts[:2]
                    for p in (tmp_path / "dask" / "passes").rglob("*.parquet"))

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from trackvib_ros.core.pipeline.alerts import (SEVERITY_ALARM, SEVERITY_OK, SEVERITY_WARNING, Alert,
-                                      AlertManager, AlertPolicy)
+from trackvib_ros.core.pipeline.alerts import Alert, AlertStage, Observation, Severity
+from trackvib_ros.core.pipeline.config import AlertConfig, IngestConfig, PassConfig
 from trackvib_ros.core.blocks import Block, Channel, Location
 from trackvib_ros.core.pipeline.corrugation import (Baseline, corrugation_risk, frequency_fixing,
                                            passing_analysis)
-from trackvib_ros.core.pipeline.faults import FAULT_KINDS, FaultConfig, FaultMonitor
+from trackvib_ros.core.pipeline.faults import FaultKind, FaultMonitor
 from trackvib_ros.core.pipeline.passby import PassbyConfig, detect_passes
 from trackvib_ros.core.signal.spectra import StreamingWelch, WelchConfig
 from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper, truth_pass_window
@@ -99,7 +99,8 @@ def test_risk_is_explainable_and_rises_with_corrugation():
         psd, df, k = pass_psd(s, rail, p)
         a = passing_analysis(psd, df, p.speed_m_s, averages=k, resonances=RES)
         risks[name] = corrugation_risk(a, base, RES)
-    assert risks["corrugated"].corrugated and not risks["clean"].corrugated
+    warning = PassConfig().risk_warning          # what makes a pass "corrugated"
+    assert risks["corrugated"].value >= warning > risks["clean"].value
     assert set(risks["corrugated"].terms) == {"tonal_excess", "tonality", "coincidence"}
     assert risks["corrugated"].terms["coincidence"] == 1.0
     assert risks["corrugated"].band_hz == pytest.approx(1000.0, rel=0.01)
@@ -126,7 +127,7 @@ def run(monitor, bl):
 
 
 def test_clean_stream_raises_nothing():
-    m = FaultMonitor(FaultConfig(expected_rate_hz=FS))
+    m = FaultMonitor(IngestConfig(expected_rate_hz=FS))
     assert all(not v.faults for v in run(m, blocks(50)))
     assert sum(m.counts.values()) == 0
 
@@ -177,9 +178,9 @@ def inject(kind):
     return bl
 
 
-@pytest.mark.parametrize("kind", FAULT_KINDS)
+@pytest.mark.parametrize("kind", [k.value for k in FaultKind])
 def test_each_fault_kind_is_raised_by_its_injection_and_alone(kind):
-    m = FaultMonitor(FaultConfig(expected_rate_hz=FS, dead_after_s=5.0))
+    m = FaultMonitor(IngestConfig(expected_rate_hz=FS, dead_after_s=5.0))
     verdicts = run(m, inject(kind))
     kinds = {f.kind for v in verdicts for f in v.faults}
     allowed = {kind} | ({"flat_line"} if kind == "dead_channel" else set())
@@ -192,19 +193,19 @@ def test_each_fault_kind_is_raised_by_its_injection_and_alone(kind):
 
 # --- alert aggregation -------------------------------------------------------------------
 def test_hysteresis_rate_limit_escalation_and_clear():
-    mgr = AlertManager(AlertPolicy(raise_after=2, clear_after=2, repeat_s=10.0))
+    mgr = AlertStage(AlertConfig(raise_after=2, clear_after=2, repeat_s=10.0))
 
-    def obs(t, active, sev=SEVERITY_WARNING):
+    def obs(t, active, sev=Severity.WARNING):
         a = Alert("corrugation_risk", sev, "rail", int(t * 1e9), "risk 0.7", value=0.7)
-        return mgr.observe(a, active)
+        return mgr.feed(Observation(a, active))
 
     assert obs(0, True) == []                       # not yet: raise_after = 2
     sent = obs(1, True)
-    assert len(sent) == 1 and sent[0].severity == SEVERITY_WARNING
+    assert len(sent) == 1 and sent[0].severity == Severity.WARNING
     assert obs(2, True) == [] and obs(3, True) == []  # steady: rate limited
-    assert obs(4, True, SEVERITY_ALARM)[0].severity == SEVERITY_ALARM   # escalation passes
-    assert len(obs(15, True, SEVERITY_ALARM)) == 1   # repeat after repeat_s
+    assert obs(4, True, Severity.ALARM)[0].severity == Severity.ALARM   # escalation passes
+    assert len(obs(15, True, Severity.ALARM)) == 1   # repeat after repeat_s
     assert obs(16, False) == []
     cleared = obs(17, False)
-    assert cleared[0].severity == SEVERITY_OK and cleared[0].reason.startswith("cleared")
+    assert cleared[0].severity == Severity.OK and cleared[0].reason.startswith("cleared")
     assert mgr.suppressed == 2

@@ -1,4 +1,4 @@
-"""Fault injection across processes: every fault of helpers/fault_plan.py is sent to the live
+"""Fault injection across processes: every fault of support/fault_plan.py is sent to the live
 suite in one scripted stream (a publisher process that dies half-way and a second one that
 takes over). For each fault: the expected sensor alert is raised at the faulty message, the
 healthy rail channel keeps flowing, nothing crashes, and the ingest counters on /diagnostics
@@ -16,12 +16,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E
 from trackvib_msgs.msg import AccelerationBlock, Alert  # noqa: E402
 
 
-HELPERS = Path(__file__).parent / "helpers"
-sys.path.insert(0, str(HELPERS))
-from fault_plan import FAULTS, STATION, fault_stamps  # noqa: E402
+from support.fault_plan import FAULTS, STATION, fault_stamps  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from graph import suite_graph  # noqa: E402
+from support.graph import suite_graph  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = ROOT / "docs" / "fault_table.md"
@@ -47,12 +44,12 @@ def test_fault_matrix(tmp_path, child_env):
     diag = g.collect(DiagnosticArray, "/diagnostics", rel)
     try:
         for part, pause in (("a", 3.0), ("b", 1.5)):
-            proc = subprocess.Popen([sys.executable, str(HELPERS / "publish_fault_plan.py"),
+            proc = subprocess.Popen([sys.executable, "-m", "support.publish_fault_plan",
                                      f"{NS}/accel", part], env=child_env)
             # the publisher died / came back
             assert g.spin_while_running(proc, 120, pause, 0.02) == 0
         ingest = g.nodes[0]
-        counts = dict(ingest.monitors[STATION].counts)
+        counts = dict(ingest.stage.monitors[STATION].counts)
         counts["malformed"] = ingest.rejected_malformed
     finally:
         g.close()

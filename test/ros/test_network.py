@@ -7,7 +7,6 @@ import math
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -18,7 +17,7 @@ from trackvib_msgs.msg import NetworkSummary  # noqa: E402
 from trackvib_ros.ros.network import NetworkNode  # noqa: E402
 from trackvib_ros.ros.suite import make_executor  # noqa: E402
 
-HELPER = Path(__file__).parent / "helpers" / "publish_passes.py"
+HELPER = "support.publish_passes"
 BASE = {"speed_kmh": 60, "fs": 12800, "duration_s": 10, "block": 1280, "pause_s": 0.004}
 STATIONS = {
     "km10": [{"corrugation_wavelength_m": 0.0, "seed": 1}] * 2,
@@ -57,7 +56,7 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
         t_end = time.monotonic() + 30
         while len(agg.subscribed) < 4 * len(STATIONS) and time.monotonic() < t_end:
             ex.spin_once(timeout_sec=0.1)
-        pubs = [subprocess.Popen([sys.executable, str(HELPER), f"/trackvib/{st}/accel",
+        pubs = [subprocess.Popen([sys.executable, "-m", HELPER, f"/trackvib/{st}/accel",
                                   json.dumps({**BASE, "passes": passes})], env=child_env)
                 for st, passes in STATIONS.items()]
 

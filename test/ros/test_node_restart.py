@@ -6,7 +6,6 @@ import json
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -16,10 +15,9 @@ from trackvib_msgs.msg import Alert, PassBy  # noqa: E402
 
 from trackvib_ros.ros.ingest import IngestNode  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from graph import suite_graph  # noqa: E402
+from support.graph import suite_graph  # noqa: E402
 
-HELPER = Path(__file__).parent / "helpers" / "publish_passes.py"
+HELPER = "support.publish_passes"
 NS = "/trackvib/restart"
 SPEC = {"speed_kmh": 60, "fs": 12800, "duration_s": 10, "block": 1280, "pause_s": 0.02,
         "passes": [{"corrugation_wavelength_m": 0.0, "seed": 1},
@@ -37,7 +35,7 @@ def test_ingest_restart_between_passes(tmp_path, child_env):
     alerts = g.collect(Alert, f"{NS}/alerts", QoSProfile(
         depth=100, reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    proc = subprocess.Popen([sys.executable, str(HELPER), f"{NS}/accel", json.dumps(SPEC)],
+    proc = subprocess.Popen([sys.executable, "-m", HELPER, f"{NS}/accel", json.dumps(SPEC)],
                             env=child_env)
     restarted = []
 

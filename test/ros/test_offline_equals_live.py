@@ -3,15 +3,12 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 pytest.importorskip("rclpy")
-sys.path.insert(0, str(Path(__file__).parent))
-sys.path.insert(0, str(Path(__file__).parent / "helpers"))
-from publish_passes import blocks  # noqa: E402
-from test_suite_graph import SPEC, run_suite  # noqa: E402
+from support.publish_passes import blocks  # noqa: E402
+from support.suite_run import SPEC, run_suite  # noqa: E402
 
 from trackvib_ros.io.bags import write_blocks  # noqa: E402
 

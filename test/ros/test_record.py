@@ -4,7 +4,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -13,10 +12,9 @@ from mcap.reader import make_reader  # noqa: E402
 
 from trackvib_ros.io.bags import read_blocks, read_messages  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent / "helpers"))
-from publish_blocks import make_blocks  # noqa: E402
+from support.publish_blocks import make_blocks  # noqa: E402
 
-HELPER = Path(__file__).parent / "helpers" / "publish_blocks.py"
+HELPER = "support.publish_blocks"
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -27,7 +25,7 @@ def test_record_a_live_topic(tmp_path, child_env, sig):
                             str(out), "--topics", topic], env=child_env,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)
-    pub = subprocess.run([sys.executable, str(HELPER), topic, "20", "4", "4096", "3", "2"],
+    pub = subprocess.run([sys.executable, "-m", HELPER, topic, "20", "4", "4096", "3", "2"],
                          env=child_env, timeout=90)
     assert pub.returncode == 0
     rec.send_signal(sig)
@@ -62,7 +60,7 @@ def test_sigkill_mid_recording_is_recoverable_within_the_stated_bound(tmp_path, 
                            env=child_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            text=True)
     time.sleep(2.0)
-    pub = subprocess.run([sys.executable, str(HELPER), topic, "20", "4", "4096", "5", "0.5"],
+    pub = subprocess.run([sys.executable, "-m", HELPER, topic, "20", "4", "4096", "5", "0.5"],
                          env=child_env, timeout=90)
     assert pub.returncode == 0
     time.sleep(3.0)
@@ -91,7 +89,7 @@ def test_split_recording_by_size(tmp_path, child_env):
                             "--max-bag-size", "400000"], env=child_env,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)
-    pub = subprocess.run([sys.executable, str(HELPER), topic, "30", "4", "4096", "6", "2"],
+    pub = subprocess.run([sys.executable, "-m", HELPER, topic, "30", "4", "4096", "6", "2"],
                          env=child_env, timeout=90)
     assert pub.returncode == 0
     rec.send_signal(signal.SIGINT)
@@ -125,7 +123,7 @@ def test_full_disk_stops_the_recorder_cleanly_and_keeps_what_was_flushed(tmp_pat
                            env=child_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            text=True, preexec_fn=limit)
     time.sleep(2.0)
-    pub = subprocess.run([sys.executable, str(HELPER), topic, "40", "4", "4096", "7", "2"],
+    pub = subprocess.run([sys.executable, "-m", HELPER, topic, "40", "4", "4096", "7", "2"],
                          env=child_env, timeout=90)
     assert pub.returncode == 0
     stdout, stderr = rec.communicate(timeout=30)     # it stops by itself

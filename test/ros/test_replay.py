@@ -13,8 +13,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from trackvib_msgs.msg import AccelerationBlock  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from graph import Graph  # noqa: E402
+from support.graph import Graph  # noqa: E402
 
 BAG = Path(__file__).resolve().parents[2] / "bags" / "metro_tangent_corrugation"
 BAG_T0 = 1_765_000_000  # s, first stamp of the bundled bag

@@ -1,7 +1,5 @@
 """use_sim_time: the nodes' diagnostics are stamped from /clock, not the wall clock."""
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -13,8 +11,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from trackvib_ros.ros.alerts import AlertsNode  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from graph import Graph  # noqa: E402
+from support.graph import Graph  # noqa: E402
 
 
 def sim_time_alerts(namespace: str, probe: str):

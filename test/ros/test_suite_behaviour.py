@@ -3,7 +3,6 @@ import json
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,13 +13,11 @@ from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from trackvib_msgs.msg import BandLevels, PassBy  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from graph import suite_graph  # noqa: E402
-from test_suite_graph import NS, SPEC, run_suite  # noqa: E402
+from support.graph import suite_graph  # noqa: E402
+from support.suite_run import NS, SPEC, run_suite  # noqa: E402
 from trackvib_ros.ros.corrugation import CorrugationNode  # noqa: E402
 from trackvib_ros.ros.suite import make_executor  # noqa: E402
 
-HELPERS = Path(__file__).parent / "helpers"
 
 
 @pytest.mark.slow
@@ -56,7 +53,7 @@ def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
     rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     bands = g.collect(BandLevels, f"{NS}/band_levels", rel)
     passes = g.collect(PassBy, f"{NS}/passby", rel)
-    proc = subprocess.Popen([sys.executable, str(HELPERS / "publish_imu.py"), "/imu/data",
+    proc = subprocess.Popen([sys.executable, "-m", "support.publish_imu", "/imu/data",
                              "2000", "12"], env=child_env)
     try:
         g.spin_until(lambda: proc.poll() is not None and passes, 90, 0.05)
@@ -108,11 +105,11 @@ def test_invalid_parameters_are_refused_at_run_time_and_old_value_kept():
 
         r = set_param("bogie_wheelbase_m", 0.1)
         assert not r.successful and "bogie_wheelbase_m" in r.reason
-        assert node.p["bogie_wheelbase_m"] == 2.5
+        assert node.config.bogie_wheelbase_m == 2.5
         r = set_param("risk_warning", 0.9)
         assert not r.successful and "risk_warning" in r.reason
         r = set_param("bogie_wheelbase_m", 2.2)
-        assert r.successful and node.p["bogie_wheelbase_m"] == 2.2
+        assert r.successful and node.config.bogie_wheelbase_m == 2.2
         assert node.get_parameter("bogie_wheelbase_m").value == 2.2
     finally:
         ex.shutdown()

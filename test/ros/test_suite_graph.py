@@ -1,57 +1,15 @@
 """The live suite on real rclpy: a simulated pass from another process becomes band
 levels, a corrugation report with the right wavelength, alerts and diagnostics."""
-import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy  # noqa: E402
-from trackvib_msgs.msg import Alert, BandLevels, CorrugationReport, PassBy  # noqa: E402
+from trackvib_msgs.msg import Alert  # noqa: E402
 
 from trackvib_ros.ros.twin import TwinNode  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from graph import suite_graph  # noqa: E402
 
-HELPER = Path(__file__).parent / "helpers" / "publish_passes.py"
-NS = "/trackvib/test"
-
-
-def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None,
-              executor="single"):
-    """Run the suite in this process against a publisher process; collect outputs."""
-    cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
-           "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
-    g = suite_graph(tmp_path, NS, cfg, executor=executor)
-    rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    got = {"bands": g.collect(BandLevels, f"{NS}/band_levels", rel),
-           "reports": g.collect(CorrugationReport, f"{NS}/corrugation", rel),
-           "passes": g.collect(PassBy, f"{NS}/passby", rel),
-           "alerts": g.collect(Alert, f"{NS}/alerts", latched),
-           "diag": g.collect(DiagnosticArray, "/diagnostics", rel)}
-    proc = subprocess.Popen([sys.executable, str(HELPER), f"{NS}/accel", json.dumps(spec)],
-                            env=child_env)
-    try:
-        if g.spin_until(lambda: proc.poll() is not None and (until is None or until(got)),
-                        seconds, 0.05):
-            g.spin_for(1.5, 0.05)
-    finally:
-        proc.wait(timeout=60)
-        g.close()
-    return got, g.nodes
-
-
-SPEC = {"speed_kmh": 60, "fs": 25600, "duration_s": 12, "block": 2560,
-        "passes": [{"corrugation_wavelength_m": 0.0, "seed": 1},
-                   {"corrugation_wavelength_m": 0.0, "seed": 2},
-                   {"corrugation_wavelength_m": 1 / 60, "corrugation_amplitude_m_s2": 20.0,
-                    "seed": 3}]}
+from support.suite_run import SPEC, run_suite  # noqa: E402
 
 
 @pytest.mark.slow

@@ -2,7 +2,6 @@
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -12,8 +11,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from trackvib_msgs.msg import AccelerationBlock  # noqa: E402
 from trackvib_ros.ros.conversions import block_from_msg  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent / "helpers"))
-from publish_blocks import make_blocks  # noqa: E402
+from support.publish_blocks import make_blocks  # noqa: E402
 
 
 def test_blocks_between_processes_bit_for_bit(ros_context, child_env):
@@ -23,8 +21,8 @@ def test_blocks_between_processes_bit_for_bit(ros_context, child_env):
     qos = QoSProfile(depth=64, reliability=ReliabilityPolicy.RELIABLE)
     sub = node.create_subscription(AccelerationBlock, "/test/blocks",
                                    lambda m: received.append(block_from_msg(m)), qos)
-    helper = Path(__file__).parent / "helpers" / "publish_blocks.py"
-    proc = subprocess.Popen([sys.executable, str(helper), "/test/blocks", str(n_blocks),
+    helper = "support.publish_blocks"
+    proc = subprocess.Popen([sys.executable, "-m", helper, "/test/blocks", str(n_blocks),
                              str(n_ch), str(n), str(seed)], env=child_env)
     executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)

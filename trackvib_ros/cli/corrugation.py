@@ -24,6 +24,9 @@ def add_parser(sub) -> None:
     p.add_argument("--baseline", nargs="*", default=[], help="known-normal recordings")
     p.add_argument("--preset", help="track preset whose resonances are matched")
     p.add_argument("--segment", type=int, help="Welch segment length, samples")
+    p.add_argument("--risk-warning", type=float, default=0.5,
+                   help="risk from which a channel is 'corrugated' (the risk_warning "
+                        "parameter, default 0.5)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -51,9 +54,12 @@ def _r(v, nd=3):
 def run(args) -> int:
     resonances = None
     if args.preset:
+        from ..core.pipeline.config import TwinConfig
+        from ..core.pipeline.passes import corrugation_resonances
+        from ..core.pipeline.twin import TwinStage
         from ..core.track.presets import preset
-        from ..core.pipeline.twin import Twin
-        resonances = Twin(preset(args.preset)).resonances
+        resonances = corrugation_resonances(
+            TwinStage(TwinConfig(), preset(args.preset)).resonances.items())
     baseline = Baseline()
     for path in args.baseline:
         for _, x, v in _channels(path, args):
@@ -74,7 +80,7 @@ def run(args) -> int:
                                      for lo, hi, r in zip(a.band_lower_m, a.band_upper_m,
                                                           a.band_rms_m_s2)],
                 "risk": _r(risk.value), "risk_terms": {k: _r(t) for k, t in risk.terms.items()},
-                "verdict": "corrugated" if risk.corrugated else "normal"})
+                "verdict": "corrugated" if risk.value >= args.risk_warning else "normal"})
     if args.json:
         print(json.dumps({"baseline_records": baseline.passes, "results": out}, indent=2))
     else:

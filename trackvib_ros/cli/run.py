@@ -1,6 +1,12 @@
-"""``trackvib run``: the whole live suite in one process (mirrors launch/trackvib.launch.py)."""
+"""``trackvib run``: the whole live suite in one process (mirrors launch/trackvib.launch.py).
+
+The parameter file is checked against the pipeline's schema before rclpy reads it (an
+unknown or invalid parameter: exit 2, naming it). Anything from ``--ros-args`` on is
+handed to rclpy as it is (``--ros-args --log-level debug``, remappings, enclaves).
+"""
 from __future__ import annotations
 
+import argparse
 import sys
 
 
@@ -12,18 +18,25 @@ def add_parser(sub) -> None:
                    help="namespace of the station's topics (default /trackvib/station)")
     p.add_argument("--executor", choices=["single", "multi", "events"], default="single",
                    help="rclpy executor (single-threaded by default; see README)")
-    p.add_argument("ros_args", nargs="*", help="extra arguments after --ros-args")
+    p.add_argument("ros_args", nargs=argparse.REMAINDER,
+                   help="--ros-args ... (passed to rclpy)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from ..io.params import load_station_config
     from ..ros.suite import make_suite, run_process
 
-    def show(alert, station):
-        print(f"[{station}] {alert.kind} sev {alert.severity} {alert.source}: {alert.reason}",
-              flush=True)
+    if args.params:
+        load_station_config(args.params)          # ConfigError: exit 2 naming the key
 
-    ros_args = ["--ros-args"] + (["--params-file", args.params] if args.params else []) + \
-        list(args.ros_args)
+    def show(alert, station):
+        print(f"ALERT [{station}] {alert.severity.name:7s} {alert.kind.value:16s} "
+              f"{alert.source}: {alert.reason}", flush=True)
+
+    extra = [a for a in args.ros_args if a != "--"]
+    if extra and extra[0] == "--ros-args":
+        extra = extra[1:]
+    ros_args = ["--ros-args"] + (["--params-file", args.params] if args.params else []) + extra
     return run_process(lambda: make_suite(args.namespace, on_alert=show), "trackvib run",
                        [sys.argv[0], *ros_args], args.executor)

@@ -18,8 +18,11 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ..core.pipeline.station import StationAnalysis, StationConfig
+from ..core.pipeline.config import StationConfig
+from ..core.pipeline.results import CorrugationRecord, StationResult
+from ..core.pipeline.station import StationAnalysis
 from .bags import BagError
+from .jsonio import to_jsonable
 from .records import analyze_into
 from .tracks import load_track
 
@@ -61,37 +64,38 @@ def content_hash(bag: Path) -> str:
     return h.hexdigest()[:16]
 
 
-def _band_db(report: dict, freq_hz: float) -> float:
-    mids, lv = report["third_octave_mid_hz"], report["third_octave_db_re_1e-6_m_s2"]
+def _band_db(report: CorrugationRecord, freq_hz: float) -> float:
+    mids, lv = report.third_octave_mid_hz, report.third_octave_db_re_1e_6_m_s2
     if not mids or not math.isfinite(freq_hz):
         return math.nan
     k = min(range(len(mids)), key=lambda i: abs(math.log(mids[i] / freq_hz)))
     ok = abs(math.log(mids[k] / freq_hz)) <= math.log(2) / 6 * 1.01
-    return float(lv[k]) if ok and lv[k] is not None else math.nan
+    return float(lv[k]) if ok else math.nan
 
 
-def rows_from_station(result: dict, bag: str, bag_hash: str) -> list[dict]:
-    res = result["resonances_hz"]
-    fits = {f["pass_id"]: f for f in result["model_fits"] if "parameters" in f}
-    passes = {p["pass_id"]: p for p in result["passes"]}
+def rows_from_station(result: StationResult, bag: str, bag_hash: str) -> list[dict]:
+    """One row per pass and rail channel (plain values: the Parquet schema)."""
+    res = result.resonances_hz
+    fits = {f.pass_id: f for f in result.model_fits if not f.error}
+    passes = {p.pass_id: p for p in result.passes}
     rows = []
-    for r in result["corrugation_reports"]:
-        p = passes[r["pass_id"]]
-        fit = fits.get(r["pass_id"])
-        pad = next((q["value"] for q in fit["parameters"]
-                    if q["name"] == "support.pad_stiffness_n_m"), None) if fit else None
-        top = r["peaks"][0] if r["peaks"] else {}
+    for r in result.corrugation_reports:
+        p = passes[r.pass_id]
+        fit = fits.get(r.pass_id)
+        pad = next((q.value for q in fit.parameters if q.name == "support.pad_stiffness_n_m"),
+                   math.nan) if fit else math.nan
+        top = r.peaks[0] if r.peaks else None
         rows.append({
-            "site": result["station"], "bag": bag, "bag_hash": bag_hash,
-            "pass_id": r["pass_id"], "start_ns": p["start_ns"], "end_ns": p["end_ns"],
-            "speed_m_s": p["speed_m_s"], "channel": r["channel"], "risk": r["risk"],
-            "verdict": r["verdict"], "peak_frequency_hz": top.get("frequency_hz"),
-            "peak_wavelength_mm": top.get("wavelength_mm"),
+            "site": result.station, "bag": bag, "bag_hash": bag_hash,
+            "pass_id": r.pass_id, "start_ns": p.start_ns, "end_ns": p.end_ns,
+            "speed_m_s": p.speed_m_s, "channel": r.channel, "risk": r.risk,
+            "verdict": r.verdict, "peak_frequency_hz": top.frequency_hz if top else None,
+            "peak_wavelength_mm": top.wavelength_mm if top else None,
             "pinned_pinned_hz": res.get("pinned_pinned"),
             "level_pinned_pinned_db_re_1e-6_m_s2": _band_db(r, res.get("pinned_pinned", math.nan)),
             "p2_hz": res.get("p2"),
             "level_p2_db_re_1e-6_m_s2": _band_db(r, res.get("p2", math.nan)),
-            "pad_stiffness_n_m": pad if pad is not None else math.nan})
+            "pad_stiffness_n_m": pad})
     return rows
 
 
@@ -120,9 +124,10 @@ def write_rows(dataset: Path, rows: list[dict], bag_hash: str) -> list[str]:
     return written
 
 
-def analyze_bag_task(bag: str, dataset: str, track: str = "metro-tangent-dtvi",
-                     speed_m_s: float = 0.0, channel_map: dict | None = None) -> dict:
-    """One task: skip if done, else analyse, write the partitions, mark done. Never raises."""
+def analyze_bag_task(bag: str, dataset: str, config: StationConfig = StationConfig(),
+                     with_model: bool = True, channel_map: dict | None = None) -> dict:
+    """One task: skip if done, else analyse (the one StationPipeline), write the
+    partitions, mark done. Never raises: a failure is returned with its reason."""
     t0 = time.monotonic()
     bag_p, ds = Path(bag), Path(dataset)
     out = {"bag": bag, "host": os.uname().nodename, "pid": os.getpid()}
@@ -133,17 +138,17 @@ def analyze_bag_task(bag: str, dataset: str, track: str = "metro-tangent-dtvi",
         if done.exists():
             return {**out, "status": "skipped", **json.loads(done.read_text())}
         stations: dict[str, StationAnalysis] = {}
-        tr = None if track == "none" else load_track(track)
-        cfg = StationConfig(speed_m_s=speed_m_s)
-        analyze_into(stations, bag_p, lambda s: StationAnalysis(s, tr, cfg), None, channel_map)
+        tr = load_track(config.twin.track, list(config.twin.overrides)) if with_model else None
+        analyze_into(stations, bag_p, lambda s: StationAnalysis(s, tr, config), None,
+                     channel_map, None, config.ingest.imu_block_samples)
         results = [s.result() for s in stations.values()]
         rows = [r for res in results for r in rows_from_station(res, bag, h)]
         files = write_rows(ds, rows, h)
-        summary = {"passes": sum(len(r["passes"]) for r in results), "rows": len(rows),
+        summary = {"passes": sum(len(r.passes) for r in results), "rows": len(rows),
                    "stations": sorted(stations), "files": files}
         _write_atomic(done, lambda p: p.write_text(json.dumps(summary)))
         return {**out, "status": "analysed", "seconds": round(time.monotonic() - t0, 2),
-                **summary, "results": results}
+                **summary, "results": [to_jsonable(r) for r in results]}
     except Exception as exc:  # noqa: BLE001 - one bad bag must not stop the others
         return {**out, "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
 

@@ -1,23 +1,28 @@
 """Station records from bags: trackvib AccelerationBlocks and sensor_msgs/Imu topics.
 
 ``station_blocks`` streams (station, Block) in log-time order from one bag (memory: one
-Imu batch per topic), and (station, speed m/s) for std_msgs/Float64 on ``<ns>/<station>/speed``
-(a measured train speed, as the simulator writes). ``analyze_into`` feeds them to
-core.station analyses (one per station). Imu topics become one channel each (``imu_samples`` per block), with
-the id, location and axis of the channel map (YAML: ``{topic: {id, location, axis,
-station}}``; default location unknown, axis z, station = the bag's name).
+Imu batch per topic), (station, speed m/s) for std_msgs/Float64 on
+``<ns>/<station>/speed`` (a measured train speed, as the simulator writes), and
+(station, Undecodable) for a message that does not decode (it is skipped and counted,
+never the end of the bag). ``analyze_into`` feeds them to core.pipeline.station analyses
+(one per station). Imu topics become one channel each (batched by the same
+core.pipeline.imu.ImuBatcher as the live ingest node), with the id, location and axis of
+the channel map (YAML: ``{topic: {id, location, axis, station}}``; default location
+unknown, axis z, station = the bag's name).
 """
 from __future__ import annotations
 
+import struct
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
 from ..core.blocks import Block
 from ..core.errors import ConfigError, InputError
-from ..core.pipeline.imu import channel_id_for_topic, imu_block, imu_channel
+from ..core.pipeline.imu import ImuBatcher, channel_id_for_topic, imu_channel
 from rosbags.serde import SerdeError
 
-from .bags import BagError, read_messages
+from .bags import read_messages
 from .messages import BLOCK_TYPE, block_from_msg
 from .typestore import typestore
 
@@ -26,57 +31,91 @@ SPEED_TYPE = "std_msgs/msg/Float64"
 AXES = ("x", "y", "z")
 
 
+@dataclass(frozen=True)
+class Undecodable:
+    """A block or Imu message of the bag that could not be decoded (skipped, counted)."""
+
+    topic: str
+    log_time_ns: int
+    reason: str
+
+
+def _station_of(topic: str, default: str) -> str:
+    """The station of ``<ns>/<station>/<name>`` topics (the suite's layout)."""
+    parts = [p for p in topic.split("/") if p]
+    return parts[-2] if len(parts) >= 2 else default
+
+
 def station_blocks(path: str | Path, topics: list[str] | None = None,
-                   channel_map: dict | None = None, imu_samples: int = 256,
-                   progress=None) -> Iterator[tuple[str, Block]]:
-    """(station id, Block) from every block or Imu topic of the bag; progress(k) per message."""
+                   channel_map: dict | None = None, imu_samples: int = 200,
+                   progress=None) -> Iterator[tuple[str, Block | float | Undecodable]]:
+    """(station id, Block | speed m/s | Undecodable) from every block, Imu and speed topic
+    of the bag, in log-time order; progress(k) per message."""
     ts = typestore()
     cmap = channel_map or {}
-    imu: dict[str, dict] = {}
+    imu: dict[str, tuple[str, ImuBatcher]] = {}      # topic: (axis, batcher)
     for k, (topic, msgtype, t, raw, _) in enumerate(read_messages(path, topics)):
         if progress:
             progress(k + 1)
-        if msgtype == SPEED_TYPE and topic.endswith("/speed") and topic.count("/") >= 2:
-            yield topic.split("/")[-2], float(ts.deserialize_cdr(raw, msgtype).data)
-            continue
-        if msgtype not in (BLOCK_TYPE, IMU_TYPE):
+        is_speed = msgtype == SPEED_TYPE and topic.endswith("/speed") and topic.count("/") >= 2
+        if not is_speed and msgtype not in (BLOCK_TYPE, IMU_TYPE):
             continue
         try:
             m = ts.deserialize_cdr(raw, msgtype)
-            b = block_from_msg(m) if msgtype == BLOCK_TYPE else None
-        except (SerdeError, InputError, ValueError) as exc:
-            raise BagError(f"{path}: message {k + 1} on {topic} (log time {t} ns) does not "
-                           f"decode: {exc}") from None
-        if b is not None:
-            yield b.station_id, b
+            item = float(m.data) if is_speed else \
+                block_from_msg(m) if msgtype == BLOCK_TYPE else None
+        except (SerdeError, InputError, ValueError, struct.error) as exc:
+            yield _station_of(topic, Path(path).stem), Undecodable(topic, t, str(exc)[:200])
+            continue
+        if isinstance(item, float):
+            yield topic.split("/")[-2], item
+        elif item is not None:
+            yield item.station_id, item
         else:
-            st = imu.setdefault(topic, _imu_state(topic, cmap.get(topic, {}), Path(path).stem))
-            st["stamps"].append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
-            st["values"].append(getattr(m.linear_acceleration, st["axis"]))
-            if len(st["values"]) >= imu_samples:
-                yield from _flush(st)
-    for st in imu.values():
-        if len(st["values"]) > 1:
-            yield from _flush(st)
+            if topic not in imu:
+                imu[topic] = _imu_batcher(topic, cmap.get(topic, {}), Path(path).stem,
+                                          imu_samples)
+            block = _imu_feed(*imu[topic], m)
+            if block is not None:
+                yield block.station_id, block
+    for _, batcher in imu.values():
+        try:
+            block = batcher.flush()
+        except InputError:
+            continue
+        if block is not None:
+            yield block.station_id, block
+
+
+def _imu_feed(axis: str, batcher: ImuBatcher, m) -> Block | None:
+    try:
+        return batcher.feed(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
+                            getattr(m.linear_acceleration, axis))
+    except InputError:
+        return None           # a batch whose stamps do not increase gives no rate: dropped
 
 
 def analyze_into(stations: dict, path, make, topics=None, channel_map=None,
-                 progress=None) -> int:
-    """Feed every block and speed of the bag to ``stations[station]`` (created by
-    ``make(station)``, a core.station.StationAnalysis); returns the number of blocks."""
+                 progress=None, imu_samples: int = 200) -> int:
+    """Feed every block, speed and undecodable message of the bag to ``stations[station]``
+    (created by ``make(station)``, a core.pipeline.station.StationAnalysis); returns the
+    number of blocks."""
     n = 0
-    for station, item in station_blocks(path, topics, channel_map, progress=progress):
+    for station, item in station_blocks(path, topics, channel_map, imu_samples, progress):
         if station not in stations:
             stations[station] = make(station)
         if isinstance(item, float):
             stations[station].set_speed(item)
+        elif isinstance(item, Undecodable):
+            stations[station].malformed(item.log_time_ns, f"{item.topic}: {item.reason}")
         else:
             stations[station].feed(item)
             n += 1
     return n
 
 
-def _imu_state(topic: str, spec: dict, default_station: str) -> dict:
+def _imu_batcher(topic: str, spec: dict, default_station: str, samples: int
+                 ) -> tuple[str, ImuBatcher]:
     bad = set(spec) - {"id", "location", "axis", "station"}
     if bad:
         raise ConfigError(f"channel map for {topic}: unknown key(s) {', '.join(sorted(bad))}")
@@ -91,25 +130,5 @@ def _imu_state(topic: str, spec: dict, default_station: str) -> dict:
     if "id" in spec:
         ch = type(ch)(str(spec["id"]), ch.location, ch.axis, ch.position_m,
                       ch.offset_from_support_m, ch.full_scale_m_s2)
-    return {"topic": topic, "axis": axis, "channel": ch, "stamps": [], "values": [],
-            "seq": 0, "station": str(spec.get("station", default_station or
-                                              channel_id_for_topic(topic)))}
-
-
-def _flush(st: dict):
-    stamps, values = st["stamps"], st["values"]
-    st["stamps"], st["values"] = [], []
-    try:
-        block = imu_block(st["station"], st["seq"], stamps, values, st["channel"])
-    except InputError:
-        return
-    # jitter of the median interval must not split the record: keep the first batch's
-    # rate (rounded to 0.1 Hz) while later batches stay within 2 % of it
-    nominal = st.setdefault("rate", round(block.sample_rate_hz, 1))
-    if abs(block.sample_rate_hz / nominal - 1) < 0.02:
-        block = Block(block.station_id, block.sequence, block.stamp_ns, nominal,
-                      block.channels, block.samples)
-    else:
-        st["rate"] = round(block.sample_rate_hz, 1)
-    st["seq"] += 1
-    yield st["station"], block
+    station = str(spec.get("station", default_station or channel_id_for_topic(topic)))
+    return axis, ImuBatcher(station, ch, samples)

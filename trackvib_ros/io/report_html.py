@@ -40,8 +40,8 @@ def _figures(st: dict) -> list[str]:
                   title=f"segment {k + 1}: PSD ({seg['sample_rate_hz']:g} Hz)")
         ax[0].legend(fontsize=7)
         mids = seg["band_mid_hz"]
-        width = 0.8 / max(1, len(seg["band_levels_db_re_1e-6_m_s2"]))
-        for j, (cid, lv) in enumerate(seg["band_levels_db_re_1e-6_m_s2"].items()):
+        width = 0.8 / max(1, len(seg["band_levels_db_re_1e_6_m_s2"]))
+        for j, (cid, lv) in enumerate(seg["band_levels_db_re_1e_6_m_s2"].items()):
             ax[1].bar(np.arange(len(mids)) + j * width, [v if v is not None else 0 for v in lv],
                       width, label=cid)
         ax[1].set_xticks(np.arange(len(mids))[::3], seg["band_labels"][::3], rotation=90,
@@ -49,17 +49,17 @@ def _figures(st: dict) -> list[str]:
         ax[1].set(ylabel="dB re 1e-6 m/s$^2$", title="1/3-octave levels (whole record)")
         out.append(_png(fig))
         plt.close(fig)
-        spec = seg.get("spectrogram", {})
-        frames = spec.get("frame_start_ns", [])
-        if len(frames) >= 2:
-            chans = list(spec["levels_db_re_1e-6_m_s2"])
+        frames = [f for f in st.get("band_frames", [])
+                  if seg["start_ns"] <= f["start_ns"] and f["stamp_ns"] <= seg["end_ns"]]
+        chans = list(dict.fromkeys(f["channel"] for f in frames))
+        if len(frames) >= 2 * max(1, len(chans)):
             fig, axes = plt.subplots(1, len(chans), figsize=(4 * len(chans), 3.2), squeeze=False)
-            t = (np.asarray(frames) - frames[0]) * 1e-9
             for ax1, cid in zip(axes[0], chans):
-                z = np.array([[np.nan if v is None else v for v in row]
-                              for row in spec["levels_db_re_1e-6_m_s2"][cid]])
-                im = ax1.pcolormesh(t, np.arange(len(mids)), z.T, shading="nearest")
-                ax1.set_yticks(np.arange(len(mids))[::3], seg["band_labels"][::3], fontsize=7)
+                mine = [f for f in frames if f["channel"] == cid]
+                t = (np.array([f["start_ns"] for f in mine]) - mine[0]["start_ns"]) * 1e-9
+                z = np.array([[np.nan if v is None else v for v in f["psd_levels_db"]]
+                              for f in mine])
+                im = ax1.pcolormesh(t, np.arange(z.shape[1]), z.T, shading="nearest")
                 ax1.set(xlabel="time (s)", title=f"{cid}: band levels")
                 fig.colorbar(im, ax=ax1, label="dB re 1e-6 m/s$^2$")
             out.append(_png(fig))
@@ -113,8 +113,8 @@ def write_report(path, results: dict) -> None:
                      _table(results["errors"], ["file", "error"]))
     for st in results["stations"]:
         parts.append(f"<h2>Station {html.escape(st['station'])}</h2>")
-        parts.append(f"<p>{st['blocks']} blocks; rejected: "
-                     f"{html.escape(json.dumps(st['rejected_blocks']))}</p>")
+        parts.append(f"<p>{st['blocks']} blocks; ingest counters: "
+                     f"{html.escape(json.dumps(st['ingest_counters']))}</p>")
         parts += _figures(st)
         if st["passes"]:
             parts.append("<h3>Passes</h3>" + _table(st["passes"], ["pass_id", "speed_m_s",

@@ -1,26 +1,49 @@
-"""Core data <-> rclpy trackvib_msgs messages (block decoding is io.messages.block_from_msg).
+"""Core data <-> rclpy trackvib_msgs messages: the only module that knows message fields
+(block decoding is io.messages.block_from_msg, shared with the bag readers).
 
 ``float32[]`` fields are filled with ``array.array('f', bytes)``: one buffer copy, about
-200 times cheaper than assigning a numpy array (which rclpy copies element by element).
+200 times cheaper than assigning a numpy array (which rclpy copies element by element),
+and read back with ``np.frombuffer``.
 """
 from __future__ import annotations
 
 import array
+import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from std_msgs.msg import Header
-from trackvib_msgs.msg import AccelerationBlock, Alert as AlertMsg, BandLevels, ChannelInfo, \
-    Spectrum
+from trackvib_msgs.msg import (AccelerationBlock, Alert as AlertMsg, BandLevels, ChannelInfo,
+                               CorrugationReport, PassBy, Resonance as ResonanceMsg,
+                               SpectralPeak, Spectrum, TrackModelState)
 
-from ..core.pipeline.alerts import Alert
 from ..core.blocks import Block
+from ..core.errors import InputError
+from ..core.pipeline.alerts import Alert, AlertKind, Observation, Severity
+from ..core.pipeline.config import SpeedSource
+from ..core.pipeline.corrugation import Mechanism
+from ..core.pipeline.passes import PassResult, PassTransmissibility, verdict
+from ..core.pipeline.results import (BandFrame, CorrugationRecord, PassRecord, PeakRecord,
+                                     StationResult, WavelengthBandRecord, fits_from_states)
+from ..core.pipeline.spectral import SpectralEstimate
+from ..core.pipeline.twin import ModelState, ParameterValue
 from ..core.signal.levels import A0_M_S2, REFERENCE_UNIT
-from ..io.messages import (block_fields, block_from_msg, channel_fields, ns_to_sec_nanosec,
-                           stamp_to_ns)
+from ..core.signal.spectra import WelchConfig
+from ..core.track.resonances import Resonance
+from ..io.messages import (block_fields, block_from_msg, channel_fields, float32_view,
+                           ns_to_sec_nanosec, stamp_to_ns)
 
 __all__ = ["block_from_msg", "block_to_msg", "float32_array", "float64_array", "ns_to_time",
-           "header", "alert_to_msg", "alert_from_msg", "spectrum_to_msg", "band_levels_to_msg"]
+           "header", "alert_to_msg", "observation_from_msg", "spectral_msgs", "pass_msgs",
+           "transmissibility_from_msgs", "model_state_to_msg", "resonances_from_msg"]
+
+SPEED_SOURCES = {SpeedSource.UNKNOWN: PassBy.SPEED_SOURCE_UNKNOWN,
+                 SpeedSource.AXLE_SPACING: PassBy.SPEED_SOURCE_AXLE_SPACING,
+                 SpeedSource.TOPIC: PassBy.SPEED_SOURCE_TOPIC,
+                 SpeedSource.PARAMETER: PassBy.SPEED_SOURCE_PARAMETER}
+MECHANISMS = {Mechanism.UNKNOWN: CorrugationReport.MECHANISM_UNKNOWN,
+              Mechanism.FIXED_FREQUENCY: CorrugationReport.MECHANISM_FIXED_FREQUENCY,
+              Mechanism.FIXED_WAVELENGTH: CorrugationReport.MECHANISM_FIXED_WAVELENGTH}
 
 
 def float32_array(values: np.ndarray) -> array.array:
@@ -28,7 +51,7 @@ def float32_array(values: np.ndarray) -> array.array:
     return array.array("f", np.ascontiguousarray(values, dtype=np.float32).tobytes())
 
 
-def float64_array(values: np.ndarray) -> array.array:
+def float64_array(values) -> array.array:
     """A ``float64[]`` field value from any numeric numpy array, by one buffer copy."""
     return array.array("d", np.ascontiguousarray(values, dtype=np.float64).tobytes())
 
@@ -50,33 +73,46 @@ def block_to_msg(block: Block, frame_id: str = "") -> AccelerationBlock:
     return msg
 
 
-# --- analysis results -> messages ------------------------------------------------------
-def alert_to_msg(alert, station_id: str):
-    return AlertMsg(header=header(alert.stamp_ns), station_id=station_id, kind=alert.kind,
-                    severity=int(alert.severity), source=alert.source, condition=alert.topic,
-                    pass_id=int(alert.pass_id),
+# --- alerts and observations --------------------------------------------------------------
+def alert_to_msg(alert: Alert, station_id: str, active: bool = True) -> AlertMsg:
+    """An Alert message; an inactive observation is sent with severity OK."""
+    return AlertMsg(header=header(alert.stamp_ns), station_id=station_id,
+                    kind=alert.kind.value, severity=int(alert.severity if active else 0),
+                    source=alert.source, condition=alert.condition, pass_id=int(alert.pass_id),
                     frequency_hz=float(alert.frequency_hz), wavelength_m=float(alert.wavelength_m),
                     speed_m_s=float(alert.speed_m_s), value=float(alert.value),
                     threshold=float(alert.threshold), unit=alert.unit, resonance=alert.resonance,
                     band=alert.band, reason=alert.reason)
 
 
-def alert_from_msg(msg):
-    return Alert(kind=msg.kind, severity=int(msg.severity), source=msg.source,
+def alert_from_msg(msg: AlertMsg) -> Alert:
+    """The Alert of a message; an unknown kind or severity raises InputError."""
+    if msg.kind not in {k.value for k in AlertKind} or msg.severity > max(Severity):
+        raise InputError(f"alert with unknown kind {msg.kind[:40]!r} or severity "
+                         f"{msg.severity}")
+    return Alert(kind=msg.kind, severity=Severity(msg.severity), source=msg.source,
                  stamp_ns=stamp_to_ns(msg.header.stamp), reason=msg.reason,
-                 topic=msg.condition, pass_id=int(msg.pass_id),
+                 condition=msg.condition, pass_id=int(msg.pass_id),
                  frequency_hz=msg.frequency_hz, wavelength_m=msg.wavelength_m,
                  speed_m_s=msg.speed_m_s, value=msg.value, threshold=msg.threshold,
                  unit=msg.unit, resonance=msg.resonance, band=msg.band)
 
 
-def spectrum_to_msg(stamp_ns: int, station_id: str, channel_id: str, values, config,
-                    averages: float, quantity: int, response_channel_id: str = "",
-                    unit: str | None = None):
+def observation_from_msg(msg: AlertMsg) -> Observation:
+    """An observation on the wire: active when its severity is above OK."""
+    return Observation(alert_from_msg(msg), msg.severity > 0)
+
+
+# --- spectra ----------------------------------------------------------------------------------
+def spectrum_to_msg(stamp_ns: int, station_id: str, channel_id: str, values,
+                    config: WelchConfig, averages: float, quantity: int,
+                    response_channel_id: str = "", unit: str | None = None,
+                    pass_id: int = 0) -> Spectrum:
     v = np.asarray(values)
     msg = Spectrum(header=header(stamp_ns), station_id=station_id, channel_id=channel_id,
-                   response_channel_id=response_channel_id, quantity=quantity,
-                   start_frequency_hz=0.0, resolution_hz=float(config.resolution_hz),
+                   response_channel_id=response_channel_id, pass_id=int(pass_id),
+                   quantity=quantity, start_frequency_hz=0.0,
+                   resolution_hz=float(config.resolution_hz),
                    sample_rate_hz=float(config.sample_rate_hz), window=config.window,
                    segment_length=int(config.segment_length),
                    overlap=int(config.overlap_samples), detrend=config.detrend,
@@ -91,7 +127,7 @@ def spectrum_to_msg(stamp_ns: int, station_id: str, channel_id: str, values, con
 
 def band_levels_to_msg(stamp_ns: int, station_id: str, channel_id: str, bands, levels_db,
                        method: int, integration_time_s: float, overall_db: float,
-                       weighting: str = "Z"):
+                       weighting: str = "Z") -> BandLevels:
     msg = BandLevels(header=header(stamp_ns), station_id=station_id, channel_id=channel_id,
                      bands_per_octave=int(bands.bands_per_octave), method=method,
                      reference_value=A0_M_S2, reference_unit=REFERENCE_UNIT,
@@ -100,3 +136,165 @@ def band_levels_to_msg(stamp_ns: int, station_id: str, channel_id: str, bands, l
     msg.mid_frequencies_hz = float64_array(bands.mid_hz)
     msg.levels_db = float32_array(levels_db)
     return msg
+
+
+def spectral_msgs(est: SpectralEstimate) -> tuple[list[Spectrum], list[BandLevels],
+                                                  list[Spectrum]]:
+    """(spectrum, band_levels, transmissibility) messages of one hop's estimate."""
+    spectra, levels, pairs = [], [], []
+    st, t = est.station_id, est.stamp_ns
+    for c, ch in enumerate(est.channels):
+        spectra.append(spectrum_to_msg(t, st, ch.id, est.psd[c], est.welch, est.averages,
+                                       Spectrum.QUANTITY_PSD))
+        levels.append(band_levels_to_msg(t, st, ch.id, est.bands, est.psd_levels_db[c],
+                                         BandLevels.METHOD_PSD_INTEGRATION,
+                                         est.integration_time_s, est.overall_db[c]))
+        if est.filter_bank_levels_db is not None:
+            levels.append(band_levels_to_msg(t, st, ch.id, est.bands,
+                                             est.filter_bank_levels_db[c],
+                                             BandLevels.METHOD_FILTER_BANK,
+                                             est.integration_time_s, est.overall_db[c]))
+    for (a, b), h1, coh in zip(est.pairs, est.transmissibility, est.coherence):
+        pairs.append(spectrum_to_msg(t, st, a, h1, est.welch, est.averages,
+                                     Spectrum.QUANTITY_TRANSMISSIBILITY, b, unit="1"))
+        pairs.append(spectrum_to_msg(t, st, a, coh, est.welch, est.averages,
+                                     Spectrum.QUANTITY_COHERENCE, b, unit="1"))
+    return spectra, levels, pairs
+
+
+def band_frame_from_msg(msg: BandLevels) -> BandFrame:
+    """A PSD-integration BandLevels message as a BandFrame (start from the integration time)."""
+    stamp = stamp_to_ns(msg.header.stamp)
+    return BandFrame(stamp, stamp - round(msg.integration_time_s * 1e9), msg.channel_id,
+                     np.frombuffer(msg.mid_frequencies_hz, dtype=np.float64).copy()
+                     if not isinstance(msg.mid_frequencies_hz, np.ndarray)
+                     else np.asarray(msg.mid_frequencies_hz, dtype=np.float64),
+                     float32_view(msg.levels_db).astype(np.float64))
+
+
+# --- passes ----------------------------------------------------------------------------------
+def pass_msgs(res: PassResult) -> tuple[PassBy, list[CorrugationReport], list[Spectrum]]:
+    """(passby, corrugation reports, pass_transmissibility spectra) of one analysed pass."""
+    cp = res.completed
+    passby = PassBy(header=header(cp.end_ns), station_id=res.station_id, pass_id=cp.pass_id,
+                    start=ns_to_time(cp.start_ns), end=ns_to_time(cp.end_ns),
+                    axle_times=[ns_to_time(t) for t in cp.axle_times_ns],
+                    speed_m_s=float(res.speed_m_s), speed_std_m_s=float(res.speed_std_m_s),
+                    speed_source=SPEED_SOURCES[res.speed_source],
+                    bogie_wheelbase_m=float(res.bogie_wheelbase_m),
+                    channel_id=res.reference_channel)
+    reports = []
+    for ch in res.channels:
+        a, risk, fx = ch.analysis, ch.risk, ch.fixing
+        msg = CorrugationReport(header=header(cp.end_ns), station_id=res.station_id,
+                                channel_id=ch.channel, pass_id=cp.pass_id,
+                                speed_m_s=float(res.speed_m_s), mechanism=MECHANISMS[fx.mechanism],
+                                mechanism_confidence=float(fx.confidence),
+                                risk=float(risk.value), risk_terms=list(risk.terms),
+                                verdict=verdict(res, ch))
+        msg.peaks = [SpectralPeak(frequency_hz=p.frequency_hz, width_hz=p.width_hz,
+                                  level_db=p.level_db, snr_db=p.snr_db,
+                                  wavelength_m=p.wavelength_m, polygon_order=p.polygon_order,
+                                  nearest_resonance=p.nearest_resonance,
+                                  nearest_resonance_hz=p.nearest_resonance_hz) for p in a.peaks]
+        msg.wavelength_band_lower_m = float64_array(a.band_lower_m)
+        msg.wavelength_band_upper_m = float64_array(a.band_upper_m)
+        msg.wavelength_band_rms_m_s2 = float32_array(a.band_rms_m_s2)
+        msg.risk_term_values = float32_array(list(risk.terms.values()))
+        reports.append(msg)
+    spectra = []
+    for tr in res.transmissibility:
+        spectra.append(spectrum_to_msg(tr.stamp_ns, tr.station_id, tr.rail_id, tr.h1, tr.welch,
+                                       tr.averages, Spectrum.QUANTITY_TRANSMISSIBILITY,
+                                       tr.support_id, "1", tr.pass_id))
+        spectra.append(spectrum_to_msg(tr.stamp_ns, tr.station_id, tr.rail_id, tr.coherence,
+                                       tr.welch, tr.averages, Spectrum.QUANTITY_COHERENCE,
+                                       tr.support_id, "1", tr.pass_id))
+    return passby, reports, spectra
+
+
+def _welch_from_msg(msg: Spectrum) -> WelchConfig:
+    return WelchConfig(sample_rate_hz=msg.sample_rate_hz, segment_length=msg.segment_length,
+                       overlap=msg.overlap, window=msg.window, detrend=msg.detrend)
+
+
+def transmissibility_from_msgs(h1: Spectrum, coherence: Spectrum) -> PassTransmissibility:
+    """The pass transmissibility carried by a TRANSMISSIBILITY and a COHERENCE message."""
+    return PassTransmissibility(
+        h1.station_id, int(h1.pass_id), stamp_to_ns(h1.header.stamp), h1.channel_id,
+        h1.response_channel_id, _welch_from_msg(h1), h1.averages,
+        (float32_view(h1.values) + 1j * float32_view(h1.values_imag)).astype(np.complex64),
+        float32_view(coherence.values))
+
+
+def pass_record_from_msg(msg: PassBy) -> PassRecord:
+    source = {v: k for k, v in SPEED_SOURCES.items()}[msg.speed_source]
+    return PassRecord(int(msg.pass_id), stamp_to_ns(msg.start), stamp_to_ns(msg.end),
+                      msg.speed_m_s, msg.speed_std_m_s, source, len(msg.axle_times),
+                      msg.channel_id)
+
+
+def corrugation_record_from_msg(msg: CorrugationReport) -> CorrugationRecord:
+    mech = {v: k for k, v in MECHANISMS.items()}[msg.mechanism]
+    values = float32_view(msg.risk_term_values)
+    return CorrugationRecord(
+        int(msg.pass_id), msg.channel_id, msg.speed_m_s, float(msg.risk),
+        dict(zip(msg.risk_terms, map(float, values))), msg.verdict, mech,
+        float(msg.mechanism_confidence),
+        tuple(PeakRecord(p.frequency_hz, p.wavelength_m * 1e3, float(p.level_db),
+                         float(p.snr_db), p.nearest_resonance, p.nearest_resonance_hz)
+              for p in msg.peaks),
+        tuple(WavelengthBandRecord(lo * 1e3, hi * 1e3, float(v)) for lo, hi, v in
+              zip(msg.wavelength_band_lower_m, msg.wavelength_band_upper_m,
+                  float32_view(msg.wavelength_band_rms_m_s2))))
+
+
+# --- the model --------------------------------------------------------------------------------
+def model_state_to_msg(state: ModelState) -> TrackModelState:
+    msg = TrackModelState(header=header(state.stamp_ns), station_id=state.station_id,
+                          model_source=state.source,
+                          parameter_names=[p.name for p in state.parameters],
+                          parameter_units=[p.unit for p in state.parameters],
+                          fit_quality=float(state.fit_quality_r2),
+                          passes_fitted=int(state.passes_fitted),
+                          last_fit_pass_id=int(state.last_fit_pass_id),
+                          last_fit_pair=state.last_fit_pair)
+    msg.parameter_values = float64_array([p.value for p in state.parameters])
+    msg.parameter_std = float64_array([p.std for p in state.parameters])
+    msg.resonances = [ResonanceMsg(name=r.name, frequency_hz=float(r.frequency_hz),
+                                   meaning=r.meaning) for r in state.resonances]
+    msg.bounding_frequencies_hz = float64_array(state.bounding_frequencies_hz)
+    return msg
+
+
+def model_state_from_msg(msg: TrackModelState) -> ModelState:
+    fq = float(msg.fit_quality)
+    return ModelState(msg.station_id, stamp_to_ns(msg.header.stamp), msg.model_source,
+                      tuple(ParameterValue(n, float(v), float(s), u) for n, v, s, u in
+                            zip(msg.parameter_names, msg.parameter_values, msg.parameter_std,
+                                msg.parameter_units)),
+                      fq if math.isfinite(fq) else math.nan, int(msg.passes_fitted),
+                      tuple(Resonance(r.name, r.frequency_hz, r.meaning)
+                            for r in msg.resonances),
+                      tuple(float(f) for f in msg.bounding_frequencies_hz),
+                      int(msg.last_fit_pass_id), msg.last_fit_pair)
+
+
+def resonances_from_msg(msg: TrackModelState) -> list[tuple[str, float]]:
+    return [(r.name, r.frequency_hz) for r in msg.resonances]
+
+
+def station_result_from_msgs(station: str, msgs: dict[str, list]) -> StationResult:
+    """The StationResult shown by a station's output messages ({"passby": [...],
+    "corrugation": [...], "alerts": [...], "band_levels": [...], "model_state": [...]})."""
+    res = StationResult(station)
+    res.passes = [pass_record_from_msg(m) for m in msgs.get("passby", [])]
+    res.corrugation_reports = [corrugation_record_from_msg(m)
+                               for m in msgs.get("corrugation", [])]
+    res.alerts = [alert_from_msg(m) for m in msgs.get("alerts", [])]
+    res.band_frames = [band_frame_from_msg(m) for m in msgs.get("band_levels", [])
+                       if m.method == BandLevels.METHOD_PSD_INTEGRATION]
+    states = [model_state_from_msg(m) for m in msgs.get("model_state", [])]
+    res.model = states[-1] if states else None
+    res.model_fits = fits_from_states(states)
+    return res

@@ -20,7 +20,8 @@ from trackvib_msgs.msg import (Alert, CorrugationReport, NetworkSummary, PassBy,
 from ..core.pipeline.network import SiteTable
 from ..io.messages import stamp_to_ns
 from .conversions import ns_to_time
-from .params import ParamNode, ParamSpec
+from ..core.pipeline.config import NetworkConfig
+from .params import StageNode
 from .qos import events_qos, latched_qos
 
 LEVEL = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.OK, 2: DiagnosticStatus.WARN,
@@ -30,31 +31,19 @@ TOPICS = {"alerts": ("trackvib_msgs/msg/Alert", Alert, True),
           "corrugation": ("trackvib_msgs/msg/CorrugationReport", CorrugationReport, False),
           "model_state": ("trackvib_msgs/msg/TrackModelState", TrackModelState, True)}
 
-SPECS = [
-    ParamSpec("prefix", "/trackvib", "Namespace prefix of the stations: topics "
-              "<prefix>/<station>/alerts etc.", read_only=True,
-              check=lambda v: None if v.startswith("/") else "must start with '/'"),
-    ParamSpec("discovery_period_s", 1.0, "Interval between topic scans, s.", 0.05, 3600.0,
-              read_only=True),
-    ParamSpec("summary_period_s", 1.0, "Interval of network/summary and /diagnostics, s.",
-              0.05, 3600.0, read_only=True),
-    ParamSpec("trend_passes", 20, "Passes (and model fits) in each trend.", 3, 10000,
-              read_only=True),
-]
-
-
-class NetworkNode(ParamNode):
+class NetworkNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__("network", **kwargs)
-        self.declare_specs(SPECS)
-        self.table = SiteTable(self.p["trend_passes"])
-        prefix = re.escape(self.p["prefix"].rstrip("/"))
+        self.declare_config(NetworkConfig)
+        self.table = SiteTable(self.config.trend_passes)
+        prefix = re.escape(self.config.prefix.rstrip("/"))
         self.pattern = re.compile(rf"^{prefix}/([^/]+)/({'|'.join(TOPICS)})$")
         self.subscribed: set[str] = set()
         self.pub = self.create_publisher(NetworkSummary, "network/summary", latched_qos(1))
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_timer(self.p["discovery_period_s"], self.discover)
-        self.create_timer(self.p["summary_period_s"], self.publish_summary)
+        self.create_timer(self.config.discovery_period_s,
+                          self.guarded(self.discover, "discovery"))
+        self.create_timer(self.config.summary_period_s,
+                          self.guarded(self.publish_summary, "summary"))
         self.discover()
 
     def discover(self) -> None:
@@ -67,8 +56,8 @@ class NetworkNode(ParamNode):
                 continue
             station, kind = m.group(1), m.group(2)
             qos = latched_qos(100) if latched else events_qos(1000)
-            self.create_subscription(cls, topic, lambda msg, s=station, k=kind:
-                                     self.on_message(s, k, msg), qos)
+            self.create_subscription(cls, topic, self.guarded(
+                lambda msg, s=station, k=kind: self.on_message(s, k, msg), kind), qos)
             self.subscribed.add(topic)
             self.table.site(station)
 
@@ -110,7 +99,7 @@ class NetworkNode(ParamNode):
             sites_with_warning=sum(1 for s in sites if s.worst_severity == 2),
             sites_with_alarm=sum(1 for s in sites if s.worst_severity >= 3)))
         if status:
-            self.pub_diag.publish(DiagnosticArray(header=Header(stamp=now.to_msg()),
+            self._diag.publish(DiagnosticArray(header=Header(stamp=now.to_msg()),
                                                   status=status))
 
 

@@ -1,112 +1,159 @@
-"""Declared, described and validated ROS parameters for the suite's nodes.
+"""The base of the suite's nodes: parameters generated from the one schema, one error boundary.
 
-Each node lists ParamSpecs; ``ParamNode.declare_specs`` declares them with descriptors
-(description, ranges, read-only) and installs one on-set callback that checks every new
-value (type, range, choices, custom check) and refuses the whole change with a reason
-naming the parameter, so the node keeps running on the old values.
+``StageNode.declare_config(cls)`` declares every field of ``NodeConfig`` and of the stage's
+configuration class ``cls`` (core.pipeline.config) as a ROS parameter with a descriptor
+(description with unit, range, choices, read-only for fields that cannot change at run
+time), checks the start-up values with the schema (``ParameterError`` naming the
+parameter) and installs one on-set callback that checks a change with the same schema and
+refuses it with the reason (the node keeps its old values); an unknown name is refused
+with the closest valid one. Accepted changes reach ``on_config(new, names)``.
+
+``StageNode.guarded(callback, kind)`` is the error boundary of every subscription and
+timer callback: a project error (TrackvibError) on one message is counted per kind,
+logged (throttled) and the node goes on; the counts are published on ``/diagnostics`` as
+``trackvib/<station>/<node>/errors`` every ``diagnostics_period_s``.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+import dataclasses
 from typing import Any, Callable
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
+from std_msgs.msg import Header
 
-
-@dataclass(frozen=True)
-class ParamSpec:
-    name: str
-    default: Any
-    description: str
-    min: float | None = None
-    max: float | None = None
-    choices: tuple = ()
-    read_only: bool = False
-    check: Callable[[Any], str | None] | None = None   # returns an error text or None
-
-    def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(description=self.description, read_only=self.read_only)
-        if self.choices:
-            d.additional_constraints = "one of: " + ", ".join(map(str, self.choices))
-        if isinstance(self.default, float) and self.min is not None and self.max is not None:
-            d.floating_point_range = [FloatingPointRange(from_value=float(self.min),
-                                                         to_value=float(self.max))]
-        if isinstance(self.default, int) and not isinstance(self.default, bool) and \
-                self.min is not None and self.max is not None:
-            d.integer_range = [IntegerRange(from_value=int(self.min), to_value=int(self.max))]
-        return d
-
-    def validate(self, value: Any) -> str | None:
-        if isinstance(self.default, float) and isinstance(value, int) and \
-                not isinstance(value, bool):
-            value = float(value)
-        if isinstance(self.default, (int, float)) and not isinstance(self.default, bool):
-            if not isinstance(value, (int, float)) or isinstance(value, bool):
-                return f"{self.name}: expected a number, got {value!r}"
-            if isinstance(value, float) and not math.isfinite(value):
-                return f"{self.name}: must be finite, got {value}"
-            if self.min is not None and value < self.min:
-                return f"{self.name}: {value} is below the minimum {self.min}"
-            if self.max is not None and value > self.max:
-                return f"{self.name}: {value} is above the maximum {self.max}"
-        if self.choices and value not in self.choices:
-            return f"{self.name}: {value!r} is not one of {list(self.choices)}"
-        if self.check:
-            err = self.check(value)
-            if err:
-                return f"{self.name}: {err}"
-        return None
+from ..core.errors import ConfigError, TrackvibError
+from ..core.pipeline.config import NodeConfig, Setting, check_value, closest, settings_of
 
 
 class ParameterError(ValueError):
     """An invalid parameter at start-up; the message names it."""
 
 
-class ParamNode(Node):
-    """A Node whose parameters come from ParamSpecs; values live in ``self.p``."""
+def _ros_default(default: Any) -> Any:
+    # ROS cannot infer the type of an empty array: a string array holds one empty string
+    return [""] if isinstance(default, tuple) and not default else \
+        list(default) if isinstance(default, tuple) else default
 
-    def declare_specs(self, specs: list[ParamSpec]) -> None:
-        self._specs = {s.name: s for s in specs}
-        self.p: dict[str, Any] = {}
-        for s in specs:
+
+def descriptor(name: str, default: Any, s: Setting) -> ParameterDescriptor:
+    unit = f" [{s.unit}]" if s.unit else ""
+    d = ParameterDescriptor(name=name, description=s.description + unit,
+                            read_only=not s.runtime)
+    if s.choices:
+        d.additional_constraints = "one of: " + ", ".join(map(str, s.choices))
+    if isinstance(default, float) and s.min is not None and s.max is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(s.min),
+                                                     to_value=float(s.max))]
+    if isinstance(default, int) and not isinstance(default, bool) and \
+            s.min is not None and s.max is not None:
+        d.integer_range = [IntegerRange(from_value=int(s.min), to_value=int(s.max))]
+    return d
+
+
+class StageNode(Node):
+    """A node holding one stage's configuration as declared ROS parameters."""
+
+    node_config: NodeConfig
+    config: Any
+
+    def declare_config(self, stage_cls) -> None:
+        self._classes = {name: NodeConfig for name in settings_of(NodeConfig)}
+        self._classes.update({name: stage_cls for name in settings_of(stage_cls)})
+        values: dict[type, dict[str, Any]] = {NodeConfig: {}, stage_cls: {}}
+        for name, cls in self._classes.items():
+            f, s = settings_of(cls)[name]
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             try:
-                value = self.declare_parameter(s.name, s.default, s.descriptor()).value
-            except ParameterException as exc:   # out of a descriptor range, wrong type
-                raise ParameterError(f"{s.name}: {exc}") from None
-            if isinstance(s.default, float) and isinstance(value, int):
-                value = float(value)
-            err = s.validate(value)
-            if err:
-                raise ParameterError(err)
-            self.p[s.name] = value
+                value = self.declare_parameter(name, _ros_default(default),
+                                               descriptor(name, default, s)).value
+                values[cls][name] = check_value(cls, name, value)
+            except (ParameterException, ConfigError) as exc:   # type or range
+                raise ParameterError(str(exc) if isinstance(exc, ConfigError)
+                                     else f"{name}: {exc}") from None
+        try:
+            self.node_config = NodeConfig(**values[NodeConfig])
+            self.config = stage_cls(**values[stage_cls])
+        except ConfigError as exc:
+            raise ParameterError(str(exc)) from None
+        self.errors: dict[str, int] = {}
         self.add_on_set_parameters_callback(self._on_set)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(self.node_config.diagnostics_period_s,
+                          self.guarded(self._publish_diagnostics, "diagnostics"))
+
+    # --- parameters ------------------------------------------------------------------
+    def set_parameters_atomically(self, parameter_list):
+        unknown = [p.name for p in parameter_list if p.name not in self._classes
+                   and not self.has_parameter(p.name)]
+        if unknown:
+            reason = "; ".join(f"unknown parameter {n!r}{closest(n, self._classes)}"
+                               for n in unknown)
+            self.get_logger().warning(f"parameter refused: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        return super().set_parameters_atomically(parameter_list)
 
     def _on_set(self, params) -> SetParametersResult:
-        updates = {}
-        for prm in params:
-            spec = self._specs.get(prm.name)
-            if spec is None:
-                continue
-            value = prm.value
-            err = spec.validate(value)
-            if err is None:
-                err = self.check_update(prm.name, value)
+        mine = [p for p in params if p.name in self._classes]
+        if not mine:
+            return SetParametersResult(successful=True)
+        try:
+            node_changes = {p.name: p.value for p in mine
+                            if self._classes[p.name] is NodeConfig}
+            stage_changes = {p.name: p.value for p in mine
+                             if self._classes[p.name] is not NodeConfig}
+            for name, value in {**node_changes, **stage_changes}.items():
+                check_value(self._classes[name], name, value)
+            new = dataclasses.replace(self.config, **{
+                k: check_value(type(self.config), k, v) for k, v in stage_changes.items()})
+            err = self.check_config(new, set(stage_changes))
             if err:
-                self.get_logger().warning(f"parameter refused: {err}")
-                return SetParametersResult(successful=False, reason=err)
-            updates[prm.name] = float(value) if isinstance(spec.default, float) else value
-        self.p.update(updates)
-        if updates:
-            self.on_params_changed(set(updates))
+                raise ConfigError(err)
+        except ConfigError as exc:
+            self.get_logger().warning(f"parameter refused: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        if stage_changes:
+            self.config = new
+            self.on_config(new, set(stage_changes))
         return SetParametersResult(successful=True)
 
-    def check_update(self, name: str, value: Any) -> str | None:
-        """Hook: a node-specific check of a new value (e.g. a loadable track)."""
+    def check_config(self, config, names: set[str]) -> str | None:
+        """Hook: a check of a new configuration beyond the schema (e.g. a loadable track);
+        returns the reason to refuse it, or None."""
         return None
 
-    def on_params_changed(self, names: set[str]) -> None:
-        """Hook: react to accepted parameter changes."""
+    def on_config(self, config, names: set[str]) -> None:
+        """Hook: hand an accepted configuration to the stage."""
+
+    # --- the error boundary ------------------------------------------------------------
+    def guarded(self, callback: Callable, kind: str) -> Callable:
+        """``callback`` with project errors counted under ``kind``, logged and survived."""
+        def run(*args):
+            try:
+                return callback(*args)
+            except TrackvibError as exc:
+                self.errors[kind] = self.errors.get(kind, 0) + 1
+                self.get_logger().warning(f"{kind}: skipped ({self.errors[kind]} so far): "
+                                          f"{exc}", throttle_duration_sec=10.0)
+                return None
+        return run
+
+    def diagnostics(self) -> list[DiagnosticStatus]:
+        """Hook: the node's own statuses for /diagnostics (besides its error counts)."""
+        return []
+
+    def _publish_diagnostics(self) -> None:
+        station = self.node_config.station_id
+        status = self.diagnostics()
+        if self.errors:
+            st = DiagnosticStatus(name=f"trackvib/{station}/{self.get_name()}/errors",
+                                  hardware_id=station, level=DiagnosticStatus.WARN,
+                                  message=f"{sum(self.errors.values())} message(s) skipped")
+            st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.errors.items())]
+            status.append(st)
+        if status:
+            self._diag.publish(DiagnosticArray(
+                header=Header(stamp=self.get_clock().now().to_msg()), status=status))

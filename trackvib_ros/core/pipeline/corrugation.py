@@ -26,17 +26,18 @@ without a tone (so a band-level term alone flagged them).
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.stats
 
-from ..signal.bands import PsdBandIntegrator, band_rms, band_set
+from ..signal.bands import PsdBandIntegrator, analysis_bands, band_rms
 from ..errors import InputError
 from ..signal.levels import level_db
 from ..signal.peaks import Peak, find_peaks
-from ..signal.spectra import StreamingWelch, WelchConfig, check_finite
+from ..signal.spectra import StreamingWelch, WelchConfig, check_finite, segment_length_for
 
 EN13231_BANDS_M = ((0.010, 0.030), (0.030, 0.100), (0.100, 0.300), (0.300, 1.000))
 TONAL_EXCESS_MID_DB = 8.0
@@ -87,7 +88,7 @@ def passing_analysis(psd, resolution_hz: float, speed_m_s: float, *, averages: f
         lo_m.append(lam_lo)
         hi_m.append(lam_hi)
         rms_b.append(float(band_rms(psd, resolution_hz, f_lo, f_hi)) if f_hi > f_lo else math.nan)
-    bands = band_set(max(f_min_hz, 10.0), f_max_hz / 1.13)
+    bands = analysis_bands(max(f_min_hz, 10.0), f_max_hz, f_max_hz)
     ms = PsdBandIntegrator(bands, resolution_hz, psd.size).mean_square(psd)
     return PassAnalysis(speed_m_s, peaks, tuple(lo_m), tuple(hi_m), tuple(rms_b),
                         bands.mid_hz, level_db(ms))
@@ -105,9 +106,17 @@ def _wavelength_peak(p: Peak, v: float, d: float, resonances: dict, tol: float,
                           order, name, f_res)
 
 
+class Mechanism(str, enum.Enum):
+    """Frequency-fixing verdict (values as trackvib_msgs/CorrugationReport MECHANISM_*)."""
+
+    UNKNOWN = "unknown"
+    FIXED_FREQUENCY = "fixed_frequency"
+    FIXED_WAVELENGTH = "fixed_wavelength"
+
+
 @dataclass(frozen=True)
 class FixingResult:
-    mechanism: str            # "fixed_frequency", "fixed_wavelength" or "unknown"
+    mechanism: Mechanism
     exponent: float           # beta in f ~ v^beta
     exponent_ci95: tuple[float, float]
     confidence: float         # 0-1
@@ -128,15 +137,15 @@ def frequency_fixing(speeds_m_s, frequencies_hz, min_speed_ratio: float = 1.2,
     ok = np.isfinite(v) & np.isfinite(f) & (v > 0) & (f > 0)
     v, f = v[ok], f[ok]
     if v.size < 3 or v.max() / v.min() < min_speed_ratio:
-        return FixingResult("unknown", math.nan, (math.nan, math.nan), 0.0, int(v.size))
+        return FixingResult(Mechanism.UNKNOWN, math.nan, (math.nan, math.nan), 0.0, int(v.size))
     res = scipy.stats.linregress(np.log(v), np.log(f))
     t = scipy.stats.t.ppf(0.975, v.size - 2)
     lo, hi = float(res.slope - t * res.stderr), float(res.slope + t * res.stderr)
-    for mech, target in (("fixed_frequency", 0.0), ("fixed_wavelength", 1.0)):
+    for mech, target in ((Mechanism.FIXED_FREQUENCY, 0.0), (Mechanism.FIXED_WAVELENGTH, 1.0)):
         far = max(abs(lo - target), abs(hi - target))
         if far < margin:
             return FixingResult(mech, float(res.slope), (lo, hi), 1.0 - far / margin, int(v.size))
-    return FixingResult("unknown", float(res.slope), (lo, hi), 0.0, int(v.size))
+    return FixingResult(Mechanism.UNKNOWN, float(res.slope), (lo, hi), 0.0, int(v.size))
 
 
 @dataclass
@@ -179,14 +188,14 @@ class Baseline:
 
 @dataclass(frozen=True)
 class Risk:
+    """The graded risk (0-1), its terms, the term that drives it and the 1/3-octave band
+    (mid Hz) of the peak judged; whether it makes a rail 'corrugated' is the pass stage's
+    ``risk_warning`` decision."""
+
     value: float
     terms: dict
     driver: str
     band_hz: float
-
-    @property
-    def corrugated(self) -> bool:
-        return self.value >= 0.5
 
 
 def _logistic(x: float, mid: float, width: float) -> float:
@@ -212,8 +221,9 @@ def corrugation_risk(analysis: PassAnalysis, baseline: Baseline | None = None,
     terms["tonality"] = _logistic(top.snr_db if top else 0.0, 15.0, 3.0)
     if resonances:          # without a model the coincidence is unknown, not absent
         terms["coincidence"] = 1.0 if top and top.nearest_resonance else 0.0
-    if fixing is not None and fixing.mechanism != "unknown":
-        terms["fixing"] = fixing.confidence if fixing.mechanism == "fixed_frequency" else 0.0
+    if fixing is not None and fixing.mechanism is not Mechanism.UNKNOWN:
+        terms["fixing"] = fixing.confidence if fixing.mechanism is Mechanism.FIXED_FREQUENCY \
+            else 0.0
     value = sum(WEIGHTS[k] * v for k, v in terms.items()) / sum(WEIGHTS[k] for k in terms)
     driver = max(terms, key=lambda k: WEIGHTS[k] * terms[k])
     return Risk(float(value), terms, driver, band_hz)
@@ -226,9 +236,7 @@ def analyse_record(samples, sample_rate_hz: float, speed_m_s: float,
     (50 % overlap) of a power-of-two length, then peaks, wavelengths and bands."""
     x = check_finite(np.asarray(samples)).ravel()
     if segment_length is None:
-        segment_length = 64
-        while segment_length * 2 * 3.5 <= x.size and segment_length < 65536:
-            segment_length *= 2
+        segment_length = segment_length_for(x.size, min_segments=6)
     cfg = WelchConfig(sample_rate_hz=sample_rate_hz, segment_length=segment_length)
     if x.size < segment_length:
         raise InputError(f"{x.size} samples; need at least {segment_length}")

@@ -12,33 +12,37 @@ and keep the healthy ones flowing.
 """
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..blocks import Block
+from .config import IngestConfig
 
-FAULT_KINDS = ("nan", "clipping", "flat_line", "dead_channel", "sequence_gap", "sequence_repeat",
-               "sequence_restart", "stamp_jump", "timing_jitter", "rate_mismatch",
-               "channel_set_changed", "empty_block")
-DROP_CHANNEL = {"nan", "clipping", "flat_line", "dead_channel"}
+class FaultKind(str, enum.Enum):
+    """The sensor faults found; the value is the alert's condition."""
+
+    NAN = "nan"
+    CLIPPING = "clipping"
+    FLAT_LINE = "flat_line"
+    DEAD_CHANNEL = "dead_channel"
+    SEQUENCE_GAP = "sequence_gap"
+    SEQUENCE_REPEAT = "sequence_repeat"
+    SEQUENCE_RESTART = "sequence_restart"
+    STAMP_JUMP = "stamp_jump"
+    TIMING_JITTER = "timing_jitter"
+    RATE_MISMATCH = "rate_mismatch"
+    CHANNEL_SET_CHANGED = "channel_set_changed"
+    EMPTY_BLOCK = "empty_block"
 
 
-@dataclass(frozen=True, kw_only=True)
-class FaultConfig:
-    expected_rate_hz: float | None = None
-    rate_tolerance: float = 1e-6
-    stamp_tolerance_s: float = 0.002
-    jitter_tolerance_s: float = 0.0002
-    flat_std_m_s2: float = 1e-6
-    dead_after_s: float = 10.0
-    clip_fraction: float = 0.99
-    plateau_samples: int = 4
+DROP_CHANNEL = {FaultKind.NAN, FaultKind.CLIPPING, FaultKind.FLAT_LINE, FaultKind.DEAD_CHANNEL}
 
 
 @dataclass(frozen=True)
 class Fault:
-    kind: str
+    kind: FaultKind
     source: str          # channel id, or the station id for stream faults
     value: float
     threshold: float
@@ -55,13 +59,15 @@ class Verdict:
 class FaultMonitor:
     """Stateful checks of one station's block stream; counts everything it rejects."""
 
-    def __init__(self, config: FaultConfig = FaultConfig()) -> None:
+    def __init__(self, config: IngestConfig = IngestConfig(),
+                 expected_rate_hz: float | None = None) -> None:
         self.config = config
+        self.expected_rate_hz = config.expected_rate_hz or expected_rate_hz
         self._last_seq: int | None = None
         self._expected_stamp_ns: int | None = None
         self._channels: tuple[str, ...] | None = None
         self._flat_since: dict[str, float] = {}
-        self.counts: dict[str, int] = {k: 0 for k in FAULT_KINDS}
+        self.counts: dict[str, int] = {k.value: 0 for k in FaultKind}
         self.blocks_seen = 0
         self.blocks_rejected = 0
 
@@ -73,14 +79,20 @@ class FaultMonitor:
             for c, ch in enumerate(block.channels):
                 self._channel(block, c, ch, v)
         for f in v.faults:
-            self.counts[f.kind] += 1
+            self.counts[f.kind.value] += 1
         if v.reject_block:
             self.blocks_rejected += 1
         return v
 
-    def _add(self, v: Verdict, kind: str, source: str, value: float, threshold: float,
+    def reconfigure(self, config: IngestConfig) -> None:
+        """New thresholds; the stream state and a learnt expected rate are kept."""
+        self.config = config
+        if config.expected_rate_hz:
+            self.expected_rate_hz = config.expected_rate_hz
+
+    def _add(self, v: Verdict, kind: FaultKind | str, source: str, value: float, threshold: float,
              reason: str) -> None:
-        v.faults.append(Fault(kind, source, float(value), float(threshold), reason))
+        v.faults.append(Fault(FaultKind(kind), source, float(value), float(threshold), reason))
         if kind in DROP_CHANNEL:
             v.bad_channels.add(source)
 
@@ -91,11 +103,10 @@ class FaultMonitor:
             v.reject_block = True
             self._last_seq, self._expected_stamp_ns = b.sequence, None   # it did arrive
             return
-        if cfg.expected_rate_hz and abs(b.sample_rate_hz / cfg.expected_rate_hz - 1) > \
-                cfg.rate_tolerance:
-            self._add(v, "rate_mismatch", st, b.sample_rate_hz, cfg.expected_rate_hz,
-                      f"block {b.sequence} at {b.sample_rate_hz:g} Hz, expected "
-                      f"{cfg.expected_rate_hz:g} Hz")
+        rate = self.expected_rate_hz
+        if rate and abs(b.sample_rate_hz / rate - 1) > cfg.rate_tolerance:
+            self._add(v, "rate_mismatch", st, b.sample_rate_hz, rate,
+                      f"block {b.sequence} at {b.sample_rate_hz:g} Hz, expected {rate:g} Hz")
             v.reject_block = True
         ids = tuple(ch.id for ch in b.channels)
         if self._channels is not None and ids != self._channels:

@@ -73,7 +73,8 @@ def fit_support(frequencies_hz, transmissibility, coherence, sleeper_mass_kg: fl
     std = tuple(float(math.sqrt(max(c, 0.0))) for c in np.diag(cov))
     total = float(((b - b.mean()) ** 2).sum()) or 1.0
     r2 = 1 - float(resid @ resid) / total
-    return SupportFit(*map(float, theta), std, r2, int(use.sum()))
+    k_p, c_p, k_b, c_b = (float(v) for v in theta)
+    return SupportFit(k_p, c_p, k_b, c_b, std, r2, int(use.sum()))  # type: ignore[arg-type]
 
 
 @dataclass

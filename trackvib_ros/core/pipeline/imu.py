@@ -32,3 +32,44 @@ def imu_block(station: str, seq: int, stamps_ns, values, channel: Channel) -> Bl
 def imu_channel(topic: str, location: str = "sleeper", axis: str = "z") -> Channel:
     return Channel(channel_id_for_topic(topic), Location[location.upper()],
                    Axis.VERTICAL if axis == "z" else Axis.LATERAL, 0.0, math.nan, 0.0)
+
+
+class ImuBatcher:
+    """Imu samples of one topic -> Blocks of ``block_samples`` samples (live and offline).
+
+    The median-interval rate of a batch jitters: while later batches stay within 2 % of
+    the first batch's rate (rounded to 0.1 Hz) they keep it, so jitter does not split the
+    record into segments; a larger change starts a new nominal rate.
+    """
+
+    def __init__(self, station_id: str, channel: Channel, block_samples: int) -> None:
+        self.station_id, self.channel, self.block_samples = station_id, channel, block_samples
+        self._stamps: list[int] = []
+        self._values: list[float] = []
+        self._sequence = 0
+        self._nominal_hz: float | None = None
+
+    def feed(self, stamp_ns: int, value: float) -> Block | None:
+        """Add one sample (m/s^2 at ``stamp_ns``); a Block when a batch is full.
+
+        Raises
+        ------
+        InputError
+            The batch's stamps do not increase (the batch is dropped).
+        """
+        self._stamps.append(int(stamp_ns))
+        self._values.append(float(value))
+        return self.flush() if len(self._values) >= self.block_samples else None
+
+    def flush(self) -> Block | None:
+        """The batch so far as a Block (None when it has fewer than two samples)."""
+        stamps, values = self._stamps, self._values
+        self._stamps, self._values = [], []
+        if len(values) < 2:
+            return None
+        block = imu_block(self.station_id, self._sequence, stamps, values, self.channel)
+        if self._nominal_hz is None or abs(block.sample_rate_hz / self._nominal_hz - 1) >= 0.02:
+            self._nominal_hz = round(block.sample_rate_hz, 1)
+        self._sequence += 1
+        return Block(block.station_id, block.sequence, block.stamp_ns, self._nominal_hz,
+                     block.channels, block.samples)

@@ -5,8 +5,10 @@ reference (rail) channel's envelope is kept window by window (windows continue a
 blocks). Every ``check_every_s`` of new data the envelope is searched for passes
 (passby.passes_in_envelope); a pass is complete once it ended at least ``merge_gap_s``
 before the newest data, and is emitted once, with the samples of every channel over it.
-A gap in the stream (a stamp that does not continue the previous block) restarts the
-buffer: no pass is ever stitched across missing data. Old blocks are dropped whole, and
+A gap in the stream (a stamp that does not continue the previous block), a rate change or
+a new reference channel restarts the buffer: no pass is ever stitched across missing
+data. A channel that ingest drops for a while (NaN, flat, clipped) does not: the pass is
+then given with the channels present over all of it. Old blocks are dropped whole, and
 only the blocks under a completed pass are joined, so the cost per block stays flat
 however long the buffer (sample indices below count from the last restart).
 """
@@ -49,11 +51,12 @@ class PassStream:
         self._reset(None)
 
     def _reset(self, block: Block | None) -> None:
-        self._chunks: deque[tuple[int, np.ndarray]] = deque()   # (first sample index, data)
+        # (first sample index, data, channel ids of the data)
+        self._chunks: deque[tuple[int, np.ndarray, tuple[str, ...]]] = deque()
         self._n = 0                                            # samples since the restart
         self._t0_ns = block.stamp_ns if block else 0           # stamp of sample 0
         self._fs = block.sample_rate_hz if block else 0.0
-        self._ids = tuple(c.id for c in block.channels) if block else ()
+        self._ref_id = ""
         self._env: deque[float] = deque()
         self._env_first = 0                                    # window index of _env[0]
         self._carry = np.empty(0)
@@ -68,15 +71,16 @@ class PassStream:
     def feed(self, block: Block, reference: int | None = None) -> list[CompletedPass]:
         ref = self.reference if reference is None else reference
         ids = tuple(c.id for c in block.channels)
-        continues = (self._expected_ns is not None and ids == self._ids and
+        continues = (self._expected_ns is not None and ids[ref] == self._ref_id and
                      block.sample_rate_hz == self._fs and
                      abs(block.stamp_ns - self._expected_ns) * 1e-9 <= self.stamp_tolerance_s)
         if not continues:
             if self._expected_ns is not None:
                 self.restarts += 1
             self._reset(block)
+            self._ref_id = ids[ref]
         self._expected_ns = block.end_stamp_ns
-        self._chunks.append((self._n, block.samples))
+        self._chunks.append((self._n, block.samples, ids))
         self._n += block.samples_per_channel
         self._append_envelope(block.samples[ref].astype(np.float64))
         self._since_check += block.samples_per_channel
@@ -115,12 +119,14 @@ class PassStream:
     def _complete(self, p: PassBy, offset_s: float) -> CompletedPass:
         i0 = int((p.start_s + offset_s) * self._fs)
         i1 = int((p.end_s + offset_s) * self._fs)
-        parts = [d[:, max(0, i0 - s):max(0, i1 - s)] for s, d in self._chunks
-                 if s < i1 and s + d.shape[1] > i0]
+        inside = [(s, d, ids) for s, d, ids in self._chunks if s < i1 and s + d.shape[1] > i0]
+        common = [c for c in inside[0][2] if all(c in ids for _, _, ids in inside)]
+        parts = [d[[ids.index(c) for c in common], max(0, i0 - s):max(0, i1 - s)]
+                 for s, d, ids in inside]
         to_ns = lambda s: self._t0_ns + int(round((s + offset_s) * 1e9))   # noqa: E731
         cp = CompletedPass(self.next_pass_id, to_ns(p.start_s), to_ns(p.end_s),
                            tuple(to_ns(t) for t in p.axle_times_s), p.speed_m_s,
-                           p.speed_std_m_s, self._fs, self._ids,
+                           p.speed_std_m_s, self._fs, tuple(common),
                            np.concatenate(parts, axis=1).astype(np.float64), p)
         self.next_pass_id += 1
         return cp

@@ -1,12 +1,19 @@
-"""Analysis of one completed pass on every channel (the same code live and offline).
+"""The pass stage: streaming pass detection, train speed, and the analysis of each pass.
 
-For each rail channel: Welch PSD over the pass, passing frequencies and wavelengths,
-EN 13231 band RMS, the corrugation risk against a baseline learnt from the first
-``baseline_passes`` passes, and the frequency-fixing verdict over the recent passes.
-For each support channel, paired with the rail channel nearest a support: H1
-transmissibility and coherence (for the twin's refit).
-Observations (core.alerts.Alert) for corrugation_risk and resonance conditions, active
-or not, so that the alert aggregation can raise and clear them.
+``feed(block)`` detects passes on the station's first rail channel (PassStream); each
+completed pass is analysed on every channel: Welch PSD over the pass (the longest power
+of two up to ``pass_segment_length`` with at least 7 segments), passing frequencies and
+wavelengths, EN 13231 band RMS, the corrugation risk against a baseline learnt from the
+first ``baseline_passes`` passes, and the frequency-fixing verdict over the recent
+passes. A rail channel is "corrugated" when its risk reaches ``risk_warning`` (an alarm
+from ``risk_alarm``). Each support channel is paired with the rail channel nearest a
+support and their H1 transmissibility and coherence are handed on (float32, as on the
+wire) for the twin's refit. Observations for corrugation_risk and resonance conditions,
+active or not, let the alert stage raise and clear them.
+
+Train speed (``speed_source``): ``auto`` takes the ``speed_m_s`` parameter if set, else
+the latest speed topic value, else the axle spacing of the pass; an explicit source that
+has no value leaves the speed unknown (no wavelength analysis), never a silent fallback.
 """
 from __future__ import annotations
 
@@ -14,27 +21,17 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
+import numpy as np
 
-from .alerts import SEVERITY_ALARM, SEVERITY_OK, SEVERITY_WARNING, Alert
-from ..blocks import Channel
+from ..blocks import Block, Channel
+from ..errors import InputError
+from ..signal.spectra import StreamingWelch, WelchConfig, segment_length_for
+from .alerts import Alert, AlertKind, Observation, Severity
+from .config import PassConfig, SpeedSource
 from .corrugation import (Baseline, FixingResult, PassAnalysis, Risk, corrugation_risk,
                           frequency_fixing, passing_analysis)
-from .pass_stream import CompletedPass
-from ..signal.spectra import StreamingWelch, WelchConfig
-
-
-@dataclass(frozen=True, kw_only=True)
-class PassAnalysisConfig:
-    segment_length: int = 4096
-    f_min_hz: float = 20.0
-    f_max_hz: float = 2000.0
-    wheel_diameter_m: float = 0.84
-    resonance_tolerance: float = 0.1
-    min_peak_snr_db: float = 10.0
-    risk_warning: float = 0.5
-    risk_alarm: float = 0.75
-    baseline_passes: int = 3
-    fixing_history: int = 20
+from .pass_stream import CompletedPass, PassStream
+from .passby import PassbyConfig
 
 
 @dataclass
@@ -43,107 +40,204 @@ class ChannelResult:
     analysis: PassAnalysis
     risk: Risk
     fixing: FixingResult
+    corrugated: bool
+
+
+@dataclass(frozen=True, eq=False)
+class PassTransmissibility:
+    """H1 rail -> support over one pass (complex64) and its coherence (float32)."""
+
+    station_id: str
+    pass_id: int
+    stamp_ns: int
+    rail_id: str
+    support_id: str
+    welch: WelchConfig
+    averages: float
+    h1: np.ndarray
+    coherence: np.ndarray
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.welch.resolution_hz * np.arange(len(self.h1))
 
 
 @dataclass
 class PassResult:
+    station_id: str
     completed: CompletedPass
-    speed_m_s: float
-    speed_source: str            # "axle_spacing", "topic" or "parameter"
+    reference_channel: str
+    speed_m_s: float                     # NaN: unknown
+    speed_std_m_s: float
+    speed_source: SpeedSource
+    bogie_wheelbase_m: float
     channels: list[ChannelResult] = field(default_factory=list)
-    transmissibility: list = field(default_factory=list)   # (rail id, support id, f, H1, coh, K)
-    observations: list = field(default_factory=list)       # (Alert, active)
+    transmissibility: list[PassTransmissibility] = field(default_factory=list)
+    observations: list[Observation] = field(default_factory=list)
     baseline_learning: bool = False
 
 
-class PassAnalyser:
-    def __init__(self, config: PassAnalysisConfig = PassAnalysisConfig()) -> None:
+def corrugation_resonances(table) -> dict[str, float]:
+    """{name: Hz} of a twin's resonance table that passing frequencies are compared with
+    (the wheelset modes are the vehicle's, not the track's)."""
+    return {name: f for name, f in table if not name.startswith("wheelset_mode")}
+
+
+class PassStage:
+    def __init__(self, config: PassConfig = PassConfig()) -> None:
         self.config = config
+        self.streams: dict[str, PassStream] = {}
+        self.known: dict[str, dict[str, Channel]] = {}     # station: {id: channel}
         self.baselines: dict[str, Baseline] = {}
         self.history: dict[str, deque] = {}
+        self.resonances: dict[str, float] = {}
+        self.topic_speed_m_s = math.nan
         self.passes = 0
 
-    def analyse(self, cp: CompletedPass, channels: tuple[Channel, ...], resonances: dict,
-                speed_m_s: float | None = None, speed_source: str = "axle_spacing") -> PassResult:
+    def _passby_config(self) -> PassbyConfig:
+        c = self.config
+        return PassbyConfig(threshold_db=c.threshold_db, merge_gap_s=c.merge_gap_s,
+                            bogie_wheelbase_m=c.bogie_wheelbase_m)
+
+    def reconfigure(self, config: PassConfig) -> None:
+        """New settings; detection state, baselines and fixing history are kept."""
+        self.config = config
+        for s in self.streams.values():
+            s.config = self._passby_config()
+        for key, hist in list(self.history.items()):
+            if hist.maxlen != config.fixing_history:
+                self.history[key] = deque(hist, maxlen=config.fixing_history)
+
+    def set_resonances(self, table) -> None:
+        """The twin's resonance table, as (name, Hz) pairs."""
+        self.resonances = corrugation_resonances(table)
+
+    def set_speed(self, speed_m_s: float) -> None:
+        """A measured train speed (m/s, the speed topic) for the passes that follow.
+
+        Raises
+        ------
+        InputError
+            Not finite or not positive (the value is not used).
+        """
+        if not (math.isfinite(speed_m_s) and speed_m_s > 0):
+            raise InputError(f"speed topic value {speed_m_s} m/s is not finite and positive")
+        self.topic_speed_m_s = float(speed_m_s)
+
+    def feed(self, block: Block) -> list[PassResult]:
+        rails = [i for i, c in enumerate(block.channels) if c.location.is_rail]
+        if not rails:
+            return []
+        st = block.station_id
+        if st not in self.streams:
+            self.streams[st] = PassStream(self._passby_config(), self.config.max_buffer_s)
+        known = self.known.setdefault(st, {})
+        known.update((c.id, c) for c in block.channels)
+        return [self.analyse(st, cp, tuple(known[i] for i in cp.channel_ids))
+                for cp in self.streams[st].feed(block, reference=rails[0])]
+
+    def _speed(self, cp: CompletedPass) -> tuple[float, float, SpeedSource]:
+        c, src = self.config, SpeedSource(self.config.speed_source)
+        if src in (SpeedSource.AUTO, SpeedSource.PARAMETER) and c.speed_m_s > 0:
+            return c.speed_m_s, math.nan, SpeedSource.PARAMETER
+        if src in (SpeedSource.AUTO, SpeedSource.TOPIC) and math.isfinite(self.topic_speed_m_s):
+            return self.topic_speed_m_s, math.nan, SpeedSource.TOPIC
+        if src in (SpeedSource.AUTO, SpeedSource.AXLE_SPACING) and \
+                math.isfinite(cp.speed_m_s) and cp.speed_m_s > 0:
+            return cp.speed_m_s, cp.speed_std_m_s, SpeedSource.AXLE_SPACING
+        return math.nan, math.nan, SpeedSource.UNKNOWN
+
+    def analyse(self, station: str, cp: CompletedPass, channels: tuple[Channel, ...]
+                ) -> PassResult:
         cfg = self.config
-        v = speed_m_s if speed_m_s and math.isfinite(speed_m_s) else cp.speed_m_s
-        if not (speed_m_s and math.isfinite(speed_m_s)):
-            speed_source = "axle_spacing"
+        v, v_std, source = self._speed(cp)
         self.passes += 1
         learning = self.passes <= cfg.baseline_passes
-        res = PassResult(cp, v, speed_source, baseline_learning=learning)
-        if not (math.isfinite(v) and v > 0):
-            return res
-        seg = min(cfg.segment_length, 1 << int(math.log2(max(64, cp.samples.shape[1] // 4))))
-        wcfg = WelchConfig(sample_rate_hz=cp.sample_rate_hz, segment_length=seg)
         by_id = {c.id: c for c in channels}
-        chans = [by_id[i] for i in cp.channel_ids if i in by_id]
+        chans = [by_id[i] for i in cp.channel_ids]
         rails = [k for k, c in enumerate(chans) if c.location.is_rail]
+        res = PassResult(station, cp, chans[rails[0]].id, v, v_std, source,
+                         cfg.bogie_wheelbase_m, baseline_learning=learning)
+        if source is SpeedSource.UNKNOWN:
+            return res
+        seg = segment_length_for(cp.samples.shape[1], max_length=cfg.pass_segment_length,
+                                 min_segments=7)
+        wcfg = WelchConfig(sample_rate_hz=cp.sample_rate_hz, segment_length=seg)
         supports = [k for k, c in enumerate(chans) if c.location.is_support]
-        # the two-layer model behind the refit sees the rail seat: pair each support channel
-        # with the rail channel nearest a support (on the simulated metro bag the rail above
-        # the support gives the pad within 0.1 %, the mid-span rail 23 % low)
+        # the refit's model sees the rail seat: pair each support channel with the rail
+        # channel nearest a support (on the simulated metro bag the rail above the
+        # support gives the pad within 0.1 %, the mid-span rail 23 % low)
         near = sorted(rails, key=lambda k: _offset(chans[k]))
         pairs = tuple(zip(near, supports))
         est = StreamingWelch(wcfg, len(chans), pairs)
         est.feed(cp.samples[:len(chans)])
         psd = est.psd()
-        f_max = min(cfg.f_max_hz, cp.sample_rate_hz / 2.5)
+        f_max = min(cfg.corrugation_f_max_hz, cp.sample_rate_hz / 2.5)
         for k in rails:
-            cid = chans[k].id
-            a = passing_analysis(psd[k], wcfg.resolution_hz, v, averages=est.effective_averages,
-                                 f_min_hz=cfg.f_min_hz, f_max_hz=f_max,
-                                 wheel_diameter_m=cfg.wheel_diameter_m, resonances=resonances,
-                                 tolerance=cfg.resonance_tolerance)
-            base = self.baselines.setdefault(cid, Baseline())
-            hist = self.history.setdefault(cid, deque(maxlen=cfg.fixing_history))
-            top = max((p for p in a.peaks if p.snr_db >= cfg.min_peak_snr_db),
-                      key=lambda p: p.snr_db, default=None)
-            if top:
-                hist.append((v, top.frequency_hz))
-            fixing = frequency_fixing([h[0] for h in hist], [h[1] for h in hist])
-            risk = corrugation_risk(a, base if base.passes else None, resonances, fixing)
-            if learning:
-                base.learn(a.third_octave_mid_hz, a.third_octave_db)
-            res.channels.append(ChannelResult(cid, a, risk, fixing))
-            if not learning:
-                res.observations += self._observations(cp, cid, v, a, risk, top)
+            res.channels.append(self._rail(res, chans[k].id, psd[k], wcfg, est, f_max))
         for n, (i, j) in enumerate(pairs):
-            res.transmissibility.append((chans[i].id, chans[j].id, wcfg.frequencies_hz,
-                                         est.transmissibility(n), est.coherence(n),
-                                         est.effective_averages))
+            res.transmissibility.append(PassTransmissibility(
+                station, cp.pass_id, cp.end_ns, chans[i].id, chans[j].id, wcfg,
+                est.effective_averages, est.transmissibility(n).astype(np.complex64),
+                est.coherence(n).astype(np.float32)))
         return res
 
-    def _observations(self, cp, cid, v, a, risk: Risk, top) -> list:
-        cfg = self.config
-        out = []
+    def _rail(self, res: PassResult, cid: str, psd: np.ndarray, wcfg: WelchConfig,
+              est: StreamingWelch, f_max: float) -> ChannelResult:
+        cfg, v = self.config, res.speed_m_s
+        a = passing_analysis(psd, wcfg.resolution_hz, v, averages=est.effective_averages,
+                             f_min_hz=cfg.corrugation_f_min_hz, f_max_hz=f_max,
+                             wheel_diameter_m=cfg.wheel_diameter_m, resonances=self.resonances,
+                             tolerance=cfg.resonance_tolerance)
+        base = self.baselines.setdefault(cid, Baseline())
+        hist = self.history.setdefault(cid, deque(maxlen=cfg.fixing_history))
+        top = max((p for p in a.peaks if p.snr_db >= cfg.min_peak_snr_db),
+                  key=lambda p: p.snr_db, default=None)
+        if top:
+            hist.append((v, top.frequency_hz))
+        fixing = frequency_fixing([h[0] for h in hist], [h[1] for h in hist])
+        risk = corrugation_risk(a, base if base.passes else None, self.resonances, fixing)
+        if res.baseline_learning:
+            base.learn(a.third_octave_mid_hz, a.third_octave_db)
+        ch = ChannelResult(cid, a, risk, fixing, risk.value >= cfg.risk_warning)
+        if not res.baseline_learning:
+            res.observations += self._observations(res, ch, top)
+        return ch
+
+    def _observations(self, res: PassResult, ch: ChannelResult, top) -> list[Observation]:
+        cfg, cp, v, risk = self.config, res.completed, res.speed_m_s, ch.risk
         terms = ", ".join(f"{k} {val:.2f}" for k, val in risk.terms.items())
-        sev = SEVERITY_ALARM if risk.value >= cfg.risk_alarm else SEVERITY_WARNING
+        sev = Severity.ALARM if risk.value >= cfg.risk_alarm else Severity.WARNING
         where = (f": {top.wavelength_m * 1e3:.0f} mm at {top.frequency_hz:.0f} Hz"
-                 f"{' near ' + top.nearest_resonance if top and top.nearest_resonance else ''}"
+                 f"{' near ' + top.nearest_resonance if top.nearest_resonance else ''}"
                  f", {v * 3.6:.0f} km/h") if top else ""
-        out.append((Alert("corrugation_risk", sev if risk.corrugated else SEVERITY_OK, cid,
-                          cp.end_ns, f"corrugation risk {risk.value:.2f} ({terms}){where}",
-                          topic="risk", pass_id=cp.pass_id,
-                          frequency_hz=top.frequency_hz if top else math.nan,
-                          wavelength_m=top.wavelength_m if top else math.nan, speed_m_s=v,
-                          value=risk.value, threshold=cfg.risk_warning, unit="1",
-                          resonance=top.nearest_resonance if top else "",
-                          band=f"1/3-oct {risk.band_hz:.0f} Hz" if math.isfinite(risk.band_hz)
-                          else ""), risk.corrugated))
+        nan = math.nan
+        risk_alert = Alert(
+            AlertKind.CORRUGATION_RISK, sev, ch.channel, cp.end_ns,
+            f"corrugation risk {risk.value:.2f} ({terms}){where}", condition="risk",
+            pass_id=cp.pass_id, frequency_hz=top.frequency_hz if top else nan,
+            wavelength_m=top.wavelength_m if top else nan, speed_m_s=v, value=risk.value,
+            threshold=cfg.risk_warning, unit="1",
+            resonance=top.nearest_resonance if top else "",
+            band=f"1/3-oct {risk.band_hz:.0f} Hz" if math.isfinite(risk.band_hz) else "")
         hit = bool(top and top.nearest_resonance)
-        out.append((Alert("resonance", SEVERITY_WARNING if hit else SEVERITY_OK, cid, cp.end_ns,
-                          (f"passing frequency {top.frequency_hz:.0f} Hz ({top.wavelength_m * 1e3:.0f}"
-                           f" mm at {v * 3.6:.0f} km/h) within {abs(top.frequency_hz / top.nearest_resonance_hz - 1):.0%}"
-                           f" of {top.nearest_resonance} at {top.nearest_resonance_hz:.0f} Hz")
-                          if hit else "no passing frequency near a model resonance",
-                          topic="passing_frequency", pass_id=cp.pass_id,
-                          frequency_hz=top.frequency_hz if hit else math.nan,
-                          wavelength_m=top.wavelength_m if hit else math.nan, speed_m_s=v,
-                          value=top.frequency_hz if hit else math.nan,
-                          threshold=top.nearest_resonance_hz if hit else math.nan, unit="Hz",
-                          resonance=top.nearest_resonance if hit else ""), hit))
-        return out
+        if hit:
+            off = abs(top.frequency_hz / top.nearest_resonance_hz - 1)
+            reason = (f"passing frequency {top.frequency_hz:.0f} Hz ({top.wavelength_m * 1e3:.0f}"
+                      f" mm at {v * 3.6:.0f} km/h) within {off:.0%} of {top.nearest_resonance}"
+                      f" at {top.nearest_resonance_hz:.0f} Hz")
+            res_alert = Alert(AlertKind.RESONANCE, Severity.WARNING, ch.channel, cp.end_ns,
+                              reason, condition="passing_frequency", pass_id=cp.pass_id,
+                              frequency_hz=top.frequency_hz, wavelength_m=top.wavelength_m,
+                              speed_m_s=v, value=top.frequency_hz,
+                              threshold=top.nearest_resonance_hz, unit="Hz",
+                              resonance=top.nearest_resonance)
+        else:
+            res_alert = Alert(AlertKind.RESONANCE, Severity.OK, ch.channel, cp.end_ns,
+                              "no passing frequency near a model resonance",
+                              condition="passing_frequency", pass_id=cp.pass_id, speed_m_s=v,
+                              unit="Hz")
+        return [Observation(risk_alert, ch.corrugated), Observation(res_alert, hit)]
 
 
 def _offset(channel: Channel) -> float:
@@ -158,10 +252,13 @@ def verdict(res: PassResult, ch: ChannelResult) -> str:
     if res.baseline_learning:
         return "baseline learning"
     top = ch.analysis.peaks[0] if ch.analysis.peaks else None
-    text = "corrugated" if ch.risk.corrugated else "normal"
+    text = "corrugated" if ch.corrugated else "normal"
     if top:
         text += f": {top.wavelength_m * 1e3:.0f} mm at {top.frequency_hz:.0f} Hz"
         if top.nearest_resonance:
             text += f" near {top.nearest_resonance}"
     return text
 
+
+__all__ = ["ChannelResult", "PassResult", "PassStage", "PassTransmissibility",
+           "corrugation_resonances", "verdict"]

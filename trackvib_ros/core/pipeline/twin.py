@@ -1,37 +1,97 @@
-"""The online twin: a track model, its resonance table, per-pass refits and drift watch.
+"""The twin stage: the track model, its resonance table, per-pass refits and drift watch.
 
-``refit`` fits pad and foundation stiffness and damping to a pass's rail->sleeper
-transmissibility (identify.fit_support), moves the model to the fitted values (so its
-resonances follow the track), and feeds the pad stiffness to a CUSUM; a drift is a
-pad_drift observation naming the change in percent. Tracks without a sleeper (rigid
-base, second beam) are not refitted from transmissibility (no sleeper channel model).
+``feed(transmissibility)`` fits pad and foundation stiffness and damping to a pass's
+rail->sleeper transmissibility (identify.fit_support), moves the model to the fitted
+values (so its resonances follow the track), and feeds the pad stiffness to a CUSUM; a
+drift is a pad_drift observation naming the change in percent. It returns the fit (or
+why there is none), the new model state and the observations. Tracks without a sleeper
+(rigid base, second beam) are not refitted from transmissibility (no sleeper model).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 
-from .alerts import SEVERITY_ALARM, SEVERITY_OK, Alert
-from ..errors import InputError
-from .identify import NAMES, UNITS, Cusum, SupportFit, fit_support
+from ..errors import InputError, TrackvibError
 from ..track.description import Foundation, Support, Track
 from ..track.periodic import PeriodicResult, analyse
 from ..track.resonances import Resonance, resonance_table
+from .alerts import Alert, AlertKind, Observation, Severity
+from .config import TwinConfig
+from .identify import NAMES, UNITS, Cusum, SupportFit, fit_support
+from .passes import PassTransmissibility
 
 
-class Twin:
-    def __init__(self, track: Track, fmax_hz: float = 1500.0, baseline_fits: int = 10,
-                 alarm_sigma: float = 5.0) -> None:
-        self.fmax_hz = fmax_hz
-        self.drift = Cusum(baseline_fits=baseline_fits, alarm_sigma=alarm_sigma)
+@dataclass(frozen=True)
+class ParameterValue:
+    """A model parameter with its standard deviation (NaN before a fit), in ``unit``."""
+
+    name: str
+    value: float
+    std: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class ModelState:
+    station_id: str
+    stamp_ns: int
+    source: str                         # the track parameter (preset name or YAML path)
+    parameters: tuple[ParameterValue, ...]
+    fit_quality_r2: float               # NaN before a fit
+    passes_fitted: int
+    resonances: tuple[Resonance, ...]
+    bounding_frequencies_hz: tuple[float, ...]
+    last_fit_pass_id: int = 0
+    last_fit_pair: str = ""
+
+
+@dataclass(frozen=True)
+class FitOutcome:
+    """One refit: the parameters found, or the reason there are none."""
+
+    station_id: str
+    pass_id: int
+    pair: str
+    parameters: tuple[ParameterValue, ...] = ()
+    r_squared: float = math.nan
+    error: str = ""
+
+
+@dataclass
+class TwinResult:
+    fit: FitOutcome
+    state: ModelState | None = None
+    observations: list[Observation] = dataclasses.field(default_factory=list)
+
+
+class TwinStage:
+    def __init__(self, config: TwinConfig, track: Track, station_id: str = "station") -> None:
+        self.config = config
+        self.station_id = station_id
+        self.drift = Cusum(baseline_fits=config.drift_baseline_fits,
+                           alarm_sigma=config.drift_alarm_sigma)
         self.fits = 0
         self.last_fit: SupportFit | None = None
+        self._last_fit_of = (0, "")
         self.set_track(track)
+
+    def reconfigure(self, config: TwinConfig, track: Track | None = None) -> None:
+        """New settings (and a new track when the track or overrides changed); the drift
+        history and fit count are kept, the model is re-analysed only when it changed."""
+        old, self.config = self.config, config
+        self.drift.baseline_fits = config.drift_baseline_fits
+        self.drift.alarm_sigma = config.drift_alarm_sigma
+        if track is not None:
+            self.set_track(track)
+        elif config.fmax_hz != old.fmax_hz:
+            self.set_track(self.track)
 
     def set_track(self, track: Track) -> None:
         self.track = track
-        self.periodic: PeriodicResult = analyse(track, self.fmax_hz)
-        self.table: list[Resonance] = resonance_table(track, self.fmax_hz, self.periodic)
+        self.periodic: PeriodicResult = analyse(track, self.config.fmax_hz)
+        self.table: list[Resonance] = resonance_table(track, self.config.fmax_hz, self.periodic)
 
     @property
     def resonances(self) -> dict[str, float]:
@@ -39,28 +99,44 @@ class Twin:
 
     @property
     def can_refit(self) -> bool:
-        return self.track.sleeper is not None
+        return self.config.refit and self.track.sleeper is not None
 
-    def parameters(self) -> list[tuple[str, float, float, str]]:
-        """(name, value, std, unit) of the fitted parameters (std NaN before a fit)."""
+    def parameters(self) -> tuple[ParameterValue, ...]:
+        """The fitted parameters with their std (NaN before a fit)."""
         t = self.track
         values = (t.support.pad_stiffness_n_m, t.support.pad_damping_n_s_m,
                   t.foundation.stiffness_n_m if t.foundation else math.nan,
                   t.foundation.damping_n_s_m if t.foundation else math.nan)
         std = self.last_fit.std if self.last_fit else (math.nan,) * 4
-        return list(zip(NAMES, values, std, UNITS))
+        return tuple(ParameterValue(*row) for row in zip(NAMES, values, std, UNITS))
 
-    def refit(self, frequencies_hz, h1, coherence, stamp_ns: int, source: str,
-              pass_id: int = 0) -> list:
-        """Fit, update the model, watch drift; returns observations [(Alert, active)]."""
+    def state(self, stamp_ns: int) -> ModelState:
+        return ModelState(self.station_id, stamp_ns, self.config.track, self.parameters(),
+                          self.last_fit.r_squared if self.last_fit else math.nan, self.fits,
+                          tuple(self.table), tuple(self.periodic.bounding_frequencies_hz),
+                          *self._last_fit_of)
+
+    def feed(self, tr: PassTransmissibility) -> TwinResult | None:
+        """Refit from one pass's transmissibility (None: refits are off or impossible)."""
         if not self.can_refit:
-            raise InputError("this track has no sleeper: no transmissibility refit")
-        fit = fit_support(frequencies_hz, h1, coherence, self.track.sleeper.mass_kg)
+            return None
+        pair = f"{tr.rail_id}->{tr.support_id}"
+        try:
+            obs = self._refit(tr, pair)
+        except TrackvibError as exc:
+            return TwinResult(FitOutcome(tr.station_id, tr.pass_id, pair, error=str(exc)))
+        fit = FitOutcome(tr.station_id, tr.pass_id, pair, self.parameters(),
+                         self.last_fit.r_squared if self.last_fit else math.nan)
+        return TwinResult(fit, self.state(tr.stamp_ns), obs)
+
+    def _refit(self, tr: PassTransmissibility, source: str) -> list[Observation]:
+        fit = fit_support(tr.frequencies_hz, tr.h1, tr.coherence, self.track.sleeper.mass_kg)
         if not all(math.isfinite(v) and v > 0 for v in (fit.pad_stiffness_n_m,
                                                           fit.foundation_stiffness_n_m)):
             raise InputError(f"fit gave non-physical stiffness {fit.values}")
         self.last_fit = fit
         self.fits += 1
+        self._last_fit_of = (tr.pass_id, source)
         sup = dataclasses.replace(self.track.support, pad_stiffness_n_m=fit.pad_stiffness_n_m,
                                   pad_damping_n_s_m=max(fit.pad_damping_n_s_m, 0.0),
                                   pad_loss_factor=0.0)
@@ -75,11 +151,12 @@ class Twin:
             return []
         reason = (f"pad stiffness {fit.pad_stiffness_n_m / 1e6:.1f} MN/m, {change:+.0%} against "
                   f"the baseline of {len(self.drift.history)} passes")
-        return [(Alert("pad_drift", SEVERITY_ALARM if alarm else SEVERITY_OK, source, stamp_ns,
-                       ("pads " + ("hardened" if change > 0 else "softened") + ": " + reason)
-                       if alarm else reason, topic="pad_stiffness", pass_id=pass_id,
-                       value=fit.pad_stiffness_n_m, threshold=self.drift.alarm_sigma,
-                       unit="N/m", resonance="rail_on_pad"), alarm)]
+        alert = Alert(AlertKind.PAD_DRIFT, Severity.ALARM, source, tr.stamp_ns,
+                      ("pads " + ("hardened" if change > 0 else "softened") + ": " + reason)
+                      if alarm else reason, condition="pad_stiffness", pass_id=tr.pass_id,
+                      value=fit.pad_stiffness_n_m, threshold=self.drift.alarm_sigma,
+                      unit="N/m", resonance="rail_on_pad")
+        return [Observation(alert, alarm)]
 
 
 def _valid(obj, cls):

@@ -97,3 +97,12 @@ class PsdBandIntegrator:
             raise InputError(f"PSD has {psd.shape[-1]} bins, expected {self.n_freq}")
         out = psd @ self.weights_hz.T
         return np.where(self.resolved, out, np.nan)
+
+
+def analysis_bands(f_low_hz: float, f_high_hz: float, edge_limit_hz: float,
+                   bands_per_octave: int = 3) -> BandSet:
+    """The one band rule of the analyses: IEC 61260-1 bands with mid frequencies from
+    ``f_low_hz`` to ``f_high_hz`` whose upper edge stays below ``edge_limit_hz`` (the PSD's
+    Nyquist frequency, or the analysed range), i.e. mid <= edge_limit / 1.13."""
+    hi = min(f_high_hz, edge_limit_hz / 1.13)
+    return band_set(min(f_low_hz, hi), hi, bands_per_octave)

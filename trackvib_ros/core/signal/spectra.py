@@ -277,3 +277,16 @@ def welch_psd(samples: np.ndarray, config: WelchConfig) -> np.ndarray:
     est.feed(arr)
     out = est.psd()
     return out[0] if np.ndim(samples) == 1 else out
+
+
+def segment_length_for(n_samples: int, *, max_length: int = 65536, min_segments: int = 1,
+                       min_length: int = 64) -> int:
+    """The one segment-length rule: the longest power of two, between ``min_length`` and
+    ``max_length`` samples, of which ``n_samples`` holds at least ``min_segments`` segments
+    at 50 % overlap (m segments need (m + 1) / 2 segment lengths). Falls back to
+    ``min_length`` when even that does not fit (the caller then has fewer segments)."""
+    need = (min_segments + 1) / 2
+    n = min_length
+    while n * 2 <= max_length and n * 2 * need <= n_samples:
+        n *= 2
+    return n

@@ -165,7 +165,7 @@ def integrate(model: FiniteTrack, sensor_dofs: list[int], dt_s: float, n_steps: 
             xp = p0 * x[0] + p1 * x[1] + g0 * f
             if nw:
                 if moved[k]:       # a wheel entered a new element: gather its mode shapes
-                    for j in np.flatnonzero(elem[k] != current):
+                    for j in np.flatnonzero(elem[k] != current):  # type: ignore[assignment]
                         phi16[4 * j:4 * j + 4] = model.phi[dofs[k, j]]
                         current[j] = elem[k, j]
                 if fe is not None:

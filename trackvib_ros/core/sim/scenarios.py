@@ -126,5 +126,5 @@ def scenario_config(name: str, speed_kmh: float | None = None, depth_scale: floa
         raise ConfigError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
     if not 0 <= depth_scale <= 20:
         raise ConfigError(f"depth scale must be 0-20, got {depth_scale}")
-    cfg = sc.build((speed_kmh or sc.speed_kmh) / 3.6, depth_scale, seed)
+    cfg = sc.build((speed_kmh or sc.speed_kmh) / 3.6, depth_scale, seed)  # type: ignore[operator]
     return replace(cfg, sample_rate_hz=sample_rate_hz) if sample_rate_hz else cfg

@@ -90,7 +90,8 @@ class VehicleMatrices:
 
 def vehicle_matrices(v: Vehicle) -> VehicleMatrices:
     """Assemble M, C, K of ``v`` (springs as k (e_a - e_b)(e_a - e_b)^T)."""
-    labels, masses = [], []
+    labels: list[str] = []
+    masses: list[float] = []
     car = bogies = None
     if v.car_mass_kg:
         car = len(labels)

@@ -103,7 +103,7 @@ class _Assembler:
         self.m[i, i] += m
 
     def beam(self, first_dof: int, n_elements: int, length: float, props: tuple, eta: float):
-        ke, me = timoshenko_element(*props, length)
+        ke, me = timoshenko_element(*props, length)  # type: ignore[call-arg]  # props: 6 values
         for e in range(n_elements):
             idx = np.arange(first_dof + 2 * e, first_dof + 2 * e + 4)
             self.k[np.ix_(idx, idx)] += ke * (1 + 1j * eta)

@@ -73,7 +73,7 @@ def classify_mode(cell: Cell, shape: np.ndarray, omega: float, mu: float) -> str
     """Name a cell mode by where its kinetic energy lies and how the rail moves."""
     ke = np.real(np.conj(shape) * (cell.m @ shape))
     total = ke.sum() or 1.0
-    share = {}
+    share: dict = {}
     for label, e in zip(cell.labels, ke):
         part = label.split(".")[0].rstrip("0123456789")
         share[part] = share.get(part, 0.0) + e / total

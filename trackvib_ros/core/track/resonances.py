@@ -53,10 +53,10 @@ def resonance_table(track: Track, fmax_hz: float = 1500.0,
         f = float(np.sqrt(beam.bearing_stiffness_n_m / (rail_m + beam_m)) / (2 * np.pi))
         table.append(Resonance("track_on_resilient_layer", f, MEANINGS["track_on_resilient_layer"]))
     if track.sleeper and "sleeper_on_foundation" not in seen:
-        f = two_layer_frequencies(track.rail.mass_per_length_kg_m * track.support.spacing_m,
+        f2 = two_layer_frequencies(track.rail.mass_per_length_kg_m * track.support.spacing_m,
                                   track.support.pad_stiffness_n_m, track.sleeper.mass_kg,
                                   track.foundation.stiffness_n_m)
-        table.append(Resonance("sleeper_on_foundation", float(f[1]),
+        table.append(Resonance("sleeper_on_foundation", float(f2[1]),
                                MEANINGS["sleeper_on_foundation"]))
     if track.rail_damper and "damper" not in seen:
         table.append(Resonance("damper", track.rail_damper.tuned_frequency_hz, MEANINGS["damper"]))

@@ -91,5 +91,5 @@ def acceptance_limits(bands_per_octave: int = 3, performance_class: int = 1):
         for sign in ((1,) if e == 0 else (-1, 1)):
             rows.append((_map_breakpoint(G ** (sign * e), bands_per_octave), lo, hi))
     rows.sort()
-    omega, lo, hi = (np.array(v) for v in zip(*rows))
+    omega, lo, hi = (np.array(v) for v in zip(*rows))  # type: ignore[assignment]
     return omega, lo, hi

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from child_publisher import publish_all
+from support.child_publisher import publish_all
 
 from trackvib_msgs.msg import AccelerationBlock
 from trackvib_ros.core.blocks import Block, Channel, Location

@@ -2,8 +2,8 @@
 import sys
 import time
 
-from child_publisher import publish_all
-from fault_plan import plan
+from support.child_publisher import publish_all
+from support.fault_plan import plan
 
 from trackvib_msgs.msg import AccelerationBlock
 

@@ -7,7 +7,7 @@ import sys
 import time
 
 
-from child_publisher import publish_all
+from support.child_publisher import publish_all
 from sensor_msgs.msg import Imu
 
 from trackvib_ros.testing.synthetic import PassScenario, rail_and_sleeper

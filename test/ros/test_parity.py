@@ -1,0 +1,78 @@
+"""One pipeline: the same bag through the live suite (real rclpy, `trackvib replay` in
+another process) and through the offline pipeline (`trackvib analyze`'s analyze_bags)
+gives identical passes, speeds, corrugation reports, refits, band levels and raised alerts
+(core.pipeline.results.compare), on the bundled bag and on copies with injected faults."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from trackvib_msgs.msg import (Alert, BandLevels, CorrugationReport, PassBy,  # noqa: E402
+                               TrackModelState)
+
+from trackvib_ros.core.pipeline.results import alert_sequence, compare  # noqa: E402
+from trackvib_ros.io.analysis import analyze_bags  # noqa: E402
+from trackvib_ros.io.params import load_station_config  # noqa: E402
+from trackvib_ros.io.tracks import load_track  # noqa: E402
+from trackvib_ros.ros.conversions import station_result_from_msgs  # noqa: E402
+from trackvib_ros.testing.faulty_bags import inject_faults  # noqa: E402
+
+from support.graph import suite_graph  # noqa: E402
+
+BAG = Path(__file__).resolve().parents[2] / "bags" / "metro_tangent_sim"
+NS = "/trackvib/parity"
+SETTINGS = {"reliable": True, "queue_depth": 4000, "station_id": "parity"}
+# faults placed so that every kind hits: blocks 0-53 are pass 1 and the quiet after it
+CASES = {"clean": {},
+         "nan_gap_repeat": {"nan": 20, "gap": 75, "repeat": 130},
+         "rate_dead": {"rate": 30, "dead": 180}}
+
+
+def live_result(tmp_path, bag, child_env):
+    g = suite_graph(tmp_path, NS, SETTINGS)
+    rel = QoSProfile(depth=4000, reliability=ReliabilityPolicy.RELIABLE)
+    latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = {"passby": g.collect(PassBy, f"{NS}/passby", rel),
+           "corrugation": g.collect(CorrugationReport, f"{NS}/corrugation", rel),
+           "band_levels": g.collect(BandLevels, f"{NS}/band_levels", rel),
+           "model_state": g.collect(TrackModelState, f"{NS}/model_state", latched),
+           "alerts": g.collect(Alert, f"{NS}/alerts", latched)}
+    cmd = [sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag), "--rate", "3",
+           "--wait-for-subscribers", "20", "--remap",
+           f"/trackvib/sim_station/accel:={NS}/accel", f"/trackvib/sim_station/speed:={NS}/speed"]
+    proc = subprocess.Popen(cmd, env=child_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        rc = g.spin_while_running(proc, timeout_s=120, extra_s=4.0)
+        assert rc == 0, proc.stderr.read()[-2000:]
+    finally:
+        g.close()
+    return station_result_from_msgs("parity", got)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", list(CASES))
+def test_live_and_offline_agree(tmp_path, child_env, case):
+    bag = BAG
+    if CASES[case]:
+        bag = tmp_path / "faulty"
+        inject_faults(BAG, bag, CASES[case])
+    live = live_result(tmp_path, bag, child_env)
+    config = load_station_config(None, {n: dict(SETTINGS) for n in
+                                        ("ingest", "spectral", "corrugation", "twin", "alerts")})
+    offline = analyze_bags([bag], config, load_track(config.twin.track)).stations[0]
+    assert live.passes and live.band_frames and live.corrugation_reports
+    assert compare(live, offline) == []
+    if case == "clean":
+        assert len(offline.passes) == 5 and len(offline.model_fits) == 5
+        assert ("corrugation_risk", "ALARM") in {(a[1], a[2]) for a in alert_sequence(live.alerts)}
+    else:
+        faults = {a.condition for a in offline.alerts if a.kind == "sensor_fault"}
+        expected = {"nan": "nan", "gap": "sequence_gap", "repeat": "sequence_repeat",
+                    "rate": "rate_mismatch", "dead": "flat_line"}
+        assert {expected[f] for f in CASES[case]} <= faults, faults
+        assert offline.ingest_counters["blocks_in"] > offline.ingest_counters["blocks_out"]

@@ -1,0 +1,46 @@
+"""Running the live suite in the test process against a publisher process."""
+import json
+import subprocess
+import sys
+
+from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+from diagnostic_msgs.msg import DiagnosticArray
+from trackvib_msgs.msg import Alert, BandLevels, CorrugationReport, PassBy
+
+from support.graph import suite_graph
+
+HELPER = "support.publish_passes"
+NS = "/trackvib/test"
+
+
+def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None,
+              executor="single"):
+    """Run the suite in this process against a publisher process; collect outputs."""
+    cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
+           "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
+    g = suite_graph(tmp_path, NS, cfg, executor=executor)
+    rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = {"bands": g.collect(BandLevels, f"{NS}/band_levels", rel),
+           "reports": g.collect(CorrugationReport, f"{NS}/corrugation", rel),
+           "passes": g.collect(PassBy, f"{NS}/passby", rel),
+           "alerts": g.collect(Alert, f"{NS}/alerts", latched),
+           "diag": g.collect(DiagnosticArray, "/diagnostics", rel)}
+    proc = subprocess.Popen([sys.executable, "-m", HELPER, f"{NS}/accel", json.dumps(spec)],
+                            env=child_env)
+    try:
+        if g.spin_until(lambda: proc.poll() is not None and (until is None or until(got)),
+                        seconds, 0.05):
+            g.spin_for(1.5, 0.05)
+    finally:
+        proc.wait(timeout=60)
+        g.close()
+    return got, g.nodes
+
+
+SPEC = {"speed_kmh": 60, "fs": 25600, "duration_s": 12, "block": 2560,
+        "passes": [{"corrugation_wavelength_m": 0.0, "seed": 1},
+                   {"corrugation_wavelength_m": 0.0, "seed": 2},
+                   {"corrugation_wavelength_m": 1 / 60, "corrugation_amplitude_m_s2": 20.0,
+                    "seed": 3}]}

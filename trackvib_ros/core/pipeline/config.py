@@ -1,0 +1,354 @@
+"""The one configuration schema of the station pipeline.
+
+Each stage has a frozen keyword-only dataclass. Every field is declared with ``setting()``,
+which records its description, unit, range or choices and whether it may change while the
+pipeline runs. From this one schema come the ROS parameter declarations and descriptors
+(``ros/params.py``), the validation of the ROS parameter YAML read by ``trackvib run``,
+``analyze`` and ``demo`` (``io/params.py``) and the checks of run-time changes: a value is
+accepted or refused here (:func:`check_value`, :func:`replace_checked`), nowhere else.
+
+Field names are unique across the stage configurations (they share one flat ``/**``
+parameter namespace in ``config/trackvib.yaml``), except the node-level
+:class:`NodeConfig` fields that every node has.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Setting:
+    """What the schema says of one field (kept in the dataclass field's metadata)."""
+
+    description: str
+    unit: str = ""
+    min: float | None = None
+    max: float | None = None
+    choices: tuple = ()
+    runtime: bool = True          # may change while the pipeline runs
+
+
+def setting(default: Any, description: str, unit: str = "", *, min: float | None = None,
+            max: float | None = None, choices: tuple = (), runtime: bool = True) -> Any:
+    """A dataclass field with its :class:`Setting`."""
+    return field(default=default, metadata={"setting": Setting(description, unit, min, max,
+                                                               tuple(choices), runtime)})
+
+
+class SpeedSource(str, enum.Enum):
+    """Where a pass's train speed comes from (values as in the ``speed_source`` parameter)."""
+
+    AUTO = "auto"                  # parameter if set, else a fresh speed topic, else axles
+    PARAMETER = "parameter"
+    TOPIC = "topic"
+    AXLE_SPACING = "axles"
+    UNKNOWN = "unknown"
+
+
+def settings_of(cls) -> dict[str, tuple[dataclasses.Field, Setting]]:
+    """{name: (field, Setting)} of a configuration dataclass, in declaration order."""
+    return {f.name: (f, f.metadata["setting"]) for f in dataclasses.fields(cls)
+            if "setting" in f.metadata}
+
+
+def closest(name: str, valid) -> str:
+    """' (did you mean X?)' for the valid name closest to ``name``, or ''."""
+    match = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.6)
+    return f" (did you mean {match[0]}?)" if match else ""
+
+
+def _short(value: Any) -> str:
+    """A bounded rendering of a value for error messages (never an unbounded repr)."""
+    text = repr(value) if isinstance(value, (str, int, float, bool)) else type(value).__name__
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def check_value(cls, name: str, value: Any) -> Any:
+    """``value`` checked (and coerced: int -> float, list -> tuple) for field ``name`` of
+    configuration class ``cls``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown name (with the closest valid one), wrong type, out of range, not a choice.
+    """
+    table = settings_of(cls)
+    if name not in table:
+        raise ConfigError(f"unknown parameter {name!r}{closest(name, table)}")
+    f, s = table[name]
+    default = f.default
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{name}: expected true or false, got {_short(value)}")
+    elif isinstance(default, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{name}: expected a number, got {_short(value)}")
+        if isinstance(default, float):
+            value = float(value)
+        elif int(value) != value:
+            raise ConfigError(f"{name}: expected an integer, got {_short(value)}")
+        else:
+            value = int(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{name}: must be finite, got {value}")
+        if s.min is not None and value < s.min:
+            raise ConfigError(f"{name}: {value} is below the minimum {s.min:g} {s.unit}".rstrip())
+        if s.max is not None and value > s.max:
+            raise ConfigError(f"{name}: {value} is above the maximum {s.max:g} {s.unit}".rstrip())
+    elif isinstance(default, tuple):
+        if isinstance(value, str) or not isinstance(value, (list, tuple)) or \
+                not all(isinstance(v, str) for v in value):
+            raise ConfigError(f"{name}: expected a list of strings, got {_short(value)}")
+        value = tuple(v for v in value if v)           # ROS string arrays cannot be empty
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{name}: expected a string, got {_short(value)}")
+    if s.choices and value not in s.choices:
+        raise ConfigError(f"{name}: {_short(value)} is not one of {list(s.choices)}"
+                          f"{closest(value, s.choices) if isinstance(value, str) else ''}")
+    return value
+
+
+def replace_checked(config, **changes):
+    """``dataclasses.replace`` with every change checked by :func:`check_value` (and the
+    class's own cross-field checks in ``__post_init__``)."""
+    return dataclasses.replace(config, **{k: check_value(type(config), k, v)
+                                          for k, v in changes.items()})
+
+
+def _check_all(config) -> None:
+    for name in settings_of(type(config)):
+        check_value(type(config), name, getattr(config, name))
+
+
+@dataclass(frozen=True, kw_only=True)
+class NodeConfig:
+    """Settings every node of the live suite has (transport and identity)."""
+
+    station_id: str = setting("station", "Station id used when a block carries none, and "
+                              "in observations and diagnostics.", runtime=False)
+    queue_depth: int = setting(200, "History depth of the stream subscriptions; keep it above "
+                               "blocks/s x 0.1 s.", "messages", min=10, max=100000,
+                               runtime=False)
+    reliable: bool = setting(False, "Reliable instead of best-effort stream QoS.",
+                             runtime=False)
+    diagnostics_period_s: float = setting(1.0, "Interval of /diagnostics (node clock).", "s",
+                                          min=0.05, max=3600.0, runtime=False)
+
+
+@dataclass(frozen=True, kw_only=True)
+class IngestConfig:
+    """Validation of the incoming block stream (core.pipeline.faults) and Imu batching."""
+
+    expected_rate_hz: float = setting(0.0, "Sample rate every block must have (0: the first "
+                                      "block's rate, then a change is a fault).", "Hz",
+                                      min=0.0, max=1e6)
+    rate_tolerance: float = setting(1e-6, "Relative sample-rate difference that is a "
+                                    "rate_mismatch.", "1", min=0.0, max=0.1)
+    stamp_tolerance_s: float = setting(0.002, "Largest stamp error against the continuation "
+                                       "of the previous block before a stamp_jump.", "s",
+                                       min=1e-6, max=10.0)
+    jitter_tolerance_s: float = setting(0.0002, "Stamp error above which a block is reported "
+                                        "as timing_jitter.", "s", min=1e-7, max=10.0)
+    flat_std_m_s2: float = setting(1e-6, "A channel whose standard deviation is below this is "
+                                   "a flat line.", "m/s^2", min=0.0, max=10.0)
+    dead_after_s: float = setting(10.0, "Flat for this long makes a channel dead.", "s",
+                                  min=0.1, max=3600.0)
+    clip_fraction: float = setting(0.99, "Samples at or beyond this fraction of the channel's "
+                                   "full scale are clipped.", "1", min=0.5, max=1.0)
+    plateau_samples: int = setting(4, "Identical extreme samples that count as clipping when "
+                                   "the full scale is unknown.", "samples", min=2, max=1000000)
+    clear_observations: int = setting(10, "Inactive observations sent after a fault was last "
+                                      "seen (so the alert stage can clear it).", "blocks",
+                                      min=1, max=1000)
+    imu_topics: tuple = setting((), "sensor_msgs/Imu topics batched into blocks (empty: none).",
+                                runtime=False)
+    imu_block_samples: int = setting(200, "Imu samples per block.", "samples", min=8,
+                                     max=100000, runtime=False)
+    imu_axis: str = setting("z", "Imu linear_acceleration axis taken as the channel.",
+                            choices=("x", "y", "z"), runtime=False)
+    imu_location: str = setting("sleeper", "Mounting location of the Imu channels.",
+                                choices=("unknown", "rail_head", "rail_foot", "rail_web",
+                                         "sleeper", "slab", "ladder_beam", "rail_damper",
+                                         "ground"), runtime=False)
+
+    def __post_init__(self) -> None:
+        _check_all(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpectralConfig:
+    """Per-channel streaming PSD, band levels and transmissibility every ``hop_s``."""
+
+    segment_length: int = setting(4096, "Longest Welch segment (a shorter power of two is "
+                                  "used when hop_s holds fewer samples).", "samples",
+                                  min=64, max=1 << 20, runtime=False)
+    window: str = setting("hann", "Welch window.", choices=("hann", "hamming",
+                                                            "blackmanharris", "flattop",
+                                                            "boxcar"))
+    hop_s: float = setting(1.0, "Interval between published spectra (message time); each "
+                           "estimate averages the data of one interval.", "s", min=0.05,
+                           max=3600.0)
+    f_low_hz: float = setting(10.0, "Lowest 1/3-octave mid-band frequency.", "Hz", min=0.5,
+                              max=20000.0)
+    f_high_hz: float = setting(10000.0, "Highest 1/3-octave mid-band frequency (capped at "
+                               "fs/2.5 and by the PSD's Nyquist frequency).", "Hz", min=1.0,
+                               max=40000.0)
+    filter_bank: bool = setting(True, "Also give IEC 61260-1 filter-bank band levels.")
+
+    def __post_init__(self) -> None:
+        _check_all(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PassConfig:
+    """Pass detection, train speed, passing frequencies and corrugation risk."""
+
+    speed_source: str = setting("auto", "Train speed: auto (the speed_m_s parameter if > 0, "
+                                "else the speed topic, else the axle spacing), or only one of "
+                                "axles, topic, parameter.",
+                                choices=tuple(s.value for s in SpeedSource
+                                              if s is not SpeedSource.UNKNOWN))
+    speed_m_s: float = setting(0.0, "Train speed for every pass (0: not set).", "m/s",
+                               min=0.0, max=150.0)
+    bogie_wheelbase_m: float = setting(2.5, "Bogie wheelbase for the axle-spacing speed.", "m",
+                                       min=0.5, max=5.0)
+    threshold_db: float = setting(10.0, "Pass-by: envelope above the ambient level by.", "dB",
+                                  min=1.0, max=60.0)
+    merge_gap_s: float = setting(2.0, "Quiet gaps shorter than this belong to the same train.",
+                                 "s", min=0.1, max=60.0)
+    max_buffer_s: float = setting(90.0, "Longest stretch of data kept for a pass.", "s",
+                                  min=5.0, max=3600.0, runtime=False)
+    pass_segment_length: int = setting(4096, "Longest Welch segment of a pass's spectrum "
+                                       "(a pass gets at least 7 segments).", "samples",
+                                       min=64, max=1 << 20)
+    corrugation_f_min_hz: float = setting(20.0, "Lowest frequency searched for passing "
+                                          "frequencies.", "Hz", min=1.0, max=10000.0)
+    corrugation_f_max_hz: float = setting(2000.0, "Highest frequency searched for passing "
+                                          "frequencies (capped at fs/2.5).", "Hz", min=10.0,
+                                          max=20000.0)
+    wheel_diameter_m: float = setting(0.84, "Wheel diameter for polygon orders.", "m",
+                                      min=0.3, max=1.5)
+    resonance_tolerance: float = setting(0.1, "Relative distance to a model resonance that "
+                                         "counts as coincident.", "1", min=0.001, max=0.5)
+    min_peak_snr_db: float = setting(10.0, "Peaks above their local floor by this much enter "
+                                     "the frequency-fixing history.", "dB", min=0.0, max=60.0)
+    risk_warning: float = setting(0.5, "Corrugation risk from which a rail is 'corrugated' and "
+                                  "a warning is raised.", "1", min=0.0, max=1.0)
+    risk_alarm: float = setting(0.75, "Corrugation risk of an alarm.", "1", min=0.0, max=1.0)
+    baseline_passes: int = setting(3, "The first passes are learnt as the normal baseline.",
+                                   "passes", min=0, max=10000)
+    fixing_history: int = setting(20, "Recent passes in the frequency-fixing fit.", "passes",
+                                  min=2, max=10000)
+
+    def __post_init__(self) -> None:
+        _check_all(self)
+        if self.risk_warning > self.risk_alarm:
+            raise ConfigError(f"risk_warning ({self.risk_warning}) must not exceed risk_alarm "
+                              f"({self.risk_alarm})")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TwinConfig:
+    """The online track model: resonance table, refits and drift watch."""
+
+    track: str = setting("metro-tangent-dtvi", "Track preset name or path of a YAML track "
+                         "description.")
+    overrides: tuple = setting((), "Field overrides section.field=value applied to the track.")
+    fmax_hz: float = setting(1500.0, "Highest frequency of the periodic analysis.", "Hz",
+                             min=100.0, max=5000.0)
+    refit: bool = setting(True, "Refit pad and foundation parameters from each pass.")
+    drift_baseline_fits: int = setting(10, "Fits that form the pad-stiffness baseline.",
+                                       "fits", min=2, max=10000)
+    drift_alarm_sigma: float = setting(5.0, "CUSUM alarm level, in baseline standard "
+                                       "deviations.", "1", min=1.0, max=50.0)
+
+    def __post_init__(self) -> None:
+        _check_all(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AlertConfig:
+    """Hysteresis, rate limiting and escalation of alerts (core.pipeline.alerts)."""
+
+    raise_after: int = setting(1, "Consecutive active observations before an alert.",
+                               "observations", min=1, max=1000)
+    clear_after: int = setting(3, "Consecutive inactive observations before it clears.",
+                               "observations", min=1, max=1000)
+    repeat_s: float = setting(60.0, "Re-announce a steady alert at most this often (message "
+                              "time).", "s", min=0.0, max=86400.0)
+    history: int = setting(100, "Alerts kept for late joiners.", "alerts", min=1, max=10000,
+                           runtime=False)
+
+    def __post_init__(self) -> None:
+        _check_all(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class NetworkConfig:
+    """The control-room aggregator (core.pipeline.network, ``trackvib network``)."""
+
+    prefix: str = setting("/trackvib", "Namespace prefix of the stations: topics "
+                          "<prefix>/<station>/alerts etc.", runtime=False)
+    discovery_period_s: float = setting(1.0, "Interval between topic scans.", "s", min=0.05,
+                                        max=3600.0, runtime=False)
+    summary_period_s: float = setting(1.0, "Interval of network/summary and /diagnostics.",
+                                      "s", min=0.05, max=3600.0, runtime=False)
+    trend_passes: int = setting(20, "Passes (and model fits) in each trend.", "passes", min=3,
+                                max=10000, runtime=False)
+
+    def __post_init__(self) -> None:
+        _check_all(self)
+        if not self.prefix.startswith("/"):
+            raise ConfigError(f"prefix: must start with '/', got {_short(self.prefix)}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class StationConfig:
+    """Every stage's settings: what one station's pipeline (live or offline) runs with."""
+
+    node: NodeConfig = field(default_factory=NodeConfig)
+    ingest: IngestConfig = field(default_factory=IngestConfig)
+    spectral: SpectralConfig = field(default_factory=SpectralConfig)
+    passes: PassConfig = field(default_factory=PassConfig)
+    twin: TwinConfig = field(default_factory=TwinConfig)
+    alerts: AlertConfig = field(default_factory=AlertConfig)
+
+
+#: The live suite's nodes and the stage configuration each one holds (with NodeConfig).
+NODE_STAGES: dict[str, str] = {"ingest": "ingest", "spectral": "spectral",
+                               "corrugation": "passes", "twin": "twin", "alerts": "alerts"}
+STAGE_CLASSES = {"node": NodeConfig, "ingest": IngestConfig, "spectral": SpectralConfig,
+                 "passes": PassConfig, "twin": TwinConfig, "alerts": AlertConfig}
+#: Parameters every rclpy node declares itself; accepted in a parameter file, not ours.
+ROS_BUILTIN_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
+
+
+def node_parameter_names(node: str) -> set[str]:
+    """Every parameter the node ``node`` declares from the schema."""
+    return set(settings_of(NodeConfig)) | set(settings_of(STAGE_CLASSES[NODE_STAGES[node]]))
+
+
+def station_config(values: dict[str, dict[str, Any]]) -> StationConfig:
+    """A StationConfig from ``{stage: {field: value}}`` (stages as in STAGE_CLASSES), every
+    value checked.
+
+    Raises
+    ------
+    ConfigError
+        An unknown stage or field (with the closest valid name) or an invalid value.
+    """
+    parts = {}
+    for stage, fields in values.items():
+        if stage not in STAGE_CLASSES:
+            raise ConfigError(f"unknown stage {stage!r}{closest(stage, STAGE_CLASSES)}")
+        cls = STAGE_CLASSES[stage]
+        parts[stage] = cls(**{k: check_value(cls, k, v) for k, v in fields.items()})
+    return StationConfig(**parts)

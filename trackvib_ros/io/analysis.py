@@ -1,0 +1,108 @@
+"""Offline analysis of bags: every station's messages through the one StationPipeline.
+
+``analyze_bags`` streams the bags one after the other (stations carried across them) into
+core.pipeline.station.StationAnalysis, then writes ``results.json`` (io.jsonio: strict
+JSON) and the self-contained ``report.html``. A bag that cannot be read is listed with
+its error, and the others are still analysed; a message that does not decode is skipped
+and counted in its station's ingest counters (``rejected_malformed``).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import __version__
+from ..core.pipeline.config import StationConfig
+from ..core.pipeline.results import StationResult
+from ..core.pipeline.station import StationAnalysis
+from ..core.track.description import Track
+from .bags import BagError, bag_info
+from .jsonio import to_jsonable, write_json
+from .records import analyze_into
+from .report_html import write_report
+
+UNITS = {"psd": "(m/s^2)^2/Hz", "levels": "dB re 1e-6 m/s^2",
+         "stamps": "ns since the epoch of the recording clock", "speed": "m/s"}
+
+
+@dataclass
+class BagRecord:
+    file: str
+    messages: int
+    blocks: int
+    duration_s: float
+
+
+@dataclass
+class BagFailure:
+    file: str
+    error: str
+
+
+@dataclass
+class AnalysisRun:
+    """What ``trackvib analyze`` writes to results.json."""
+
+    version: str
+    config: StationConfig
+    track: str | None
+    bags: list[BagRecord] = field(default_factory=list)
+    errors: list[BagFailure] = field(default_factory=list)
+    stations: list[StationResult] = field(default_factory=list)
+    units: dict = field(default_factory=lambda: dict(UNITS))
+    wall_time_s: float = 0.0
+
+
+class Progress:
+    """A one-line progress bar on stderr (``enabled`` False: silent)."""
+
+    def __init__(self, name: str, total: int, enabled: bool):
+        self.name, self.total, self.enabled = name, max(1, total), enabled
+        self.last = -1
+
+    def __call__(self, k: int) -> None:
+        pct = min(100, 100 * k // self.total)
+        if self.enabled and pct != self.last:
+            self.last = pct
+            print(f"\r{self.name[-40:]:40s} [{'#' * (pct // 4):25s}] {pct:3d}%", end="",
+                  file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr)
+
+
+def analyze_bags(bag_paths, config: StationConfig, track: Track | None, topics=None,
+                 channel_map=None, progress: bool = False) -> AnalysisRun:
+    """Analyse the bags one after the other; unreadable bags are listed, not raised."""
+    stations: dict[str, StationAnalysis] = {}
+    run = AnalysisRun(__version__, config, None if track is None else track.name)
+    t0 = time.monotonic()
+    for bag in bag_paths:
+        try:
+            info = bag_info(bag)
+            prog = Progress(str(bag), info["messages"], progress)
+            n_blocks = analyze_into(stations, bag, lambda s: StationAnalysis(s, track, config),
+                                    topics, channel_map, prog,
+                                    config.ingest.imu_block_samples)
+            prog.done()
+            run.bags.append(BagRecord(str(bag), info["messages"], n_blocks,
+                                      info["duration_s"]))
+            if n_blocks == 0:
+                run.errors.append(BagFailure(str(bag), "no AccelerationBlock or "
+                                             "sensor_msgs/Imu messages could be read"))
+        except BagError as exc:
+            run.errors.append(BagFailure(str(bag), str(exc)))
+            print(f"\ntrackvib analyze: {exc} (going on with the other bags)", file=sys.stderr)
+    run.stations = [s.result() for s in stations.values()]
+    run.wall_time_s = time.monotonic() - t0
+    return run
+
+
+def write_outputs(out: Path, run) -> None:
+    """results.json and report.html of a run (any dataclass with the AnalysisRun fields)."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "results.json", run)
+    write_report(out / "report.html", to_jsonable(run))

@@ -1,0 +1,106 @@
+"""Running analyze_bag_task over many bags: serially, on a local Dask cluster, or on an
+existing Dask scheduler (dask.distributed). Each bag is one task that streams its own file;
+the scheduler retries a task whose worker died (tasks are idempotent: their outputs appear
+atomically, and a done bag is skipped)."""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from .. import __version__
+from ..core.pipeline.config import StationConfig
+from .batch import analyze_bag_task
+
+STATUSES = ("analysed", "skipped", "failed")
+
+
+@dataclass
+class BatchSummary:
+    """What ``trackvib analyze --dataset`` writes to results.json (stations: plain data)."""
+
+    version: str
+    dataset: str
+    config: StationConfig
+    bags: list[dict] = field(default_factory=list)
+    errors: list[dict] = field(default_factory=list)
+    stations: list[dict] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    def counts(self) -> dict[str, int]:
+        return {k: sum(1 for r in self.bags if r["status"] == k) for k in STATUSES}
+
+
+def run_batch(bags: list[Path], dataset: Path, *, workers: int = 0, scheduler: str | None = None,
+              config: StationConfig = StationConfig(), with_model: bool = True,
+              channel_map: dict | None = None,
+              on_result: Callable[[dict, object], None] | None = None,
+              client=None) -> BatchSummary:
+    """Every bag's task result (in completion order) in a BatchSummary. ``workers=0`` and
+    no scheduler: serial, in this process. ``on_result(result, client)`` is called as each
+    bag completes. ``client``: an existing dask.distributed Client (left open)."""
+    t0 = time.monotonic()
+    dataset.mkdir(parents=True, exist_ok=True)
+    kw = {"dataset": str(dataset), "config": config, "with_model": with_model,
+          "channel_map": channel_map}
+    results = []
+
+    def done(r: dict, c) -> None:
+        results.append(r)
+        if on_result:
+            on_result(r, c)
+
+    if not workers and not scheduler and client is None:
+        for b in bags:
+            done(analyze_bag_task(str(b), **kw), None)
+    else:
+        _on_dask(bags, kw, workers, scheduler, client, done)
+    summary = BatchSummary(__version__, str(dataset), config, wall_time_s=time.monotonic() - t0)
+    for r in results:
+        summary.bags.append({k: v for k, v in r.items() if k != "results"})
+        summary.stations += [{**st, "station": f"{st['station']} ({Path(r['bag']).name})"}
+                             for st in r.get("results", [])]
+        if r["status"] == "failed":
+            summary.errors.append({"file": r["bag"], "error": r["error"]})
+    return summary
+
+
+def _on_dask(bags, kw, workers, scheduler, client, done) -> None:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster, own = None, client is None
+    if client is None and scheduler:
+        client = Client(scheduler)
+    elif client is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    try:
+        futures = client.map(analyze_bag_task, [str(b) for b in bags], pure=False, retries=3,
+                             **kw)
+        for fut in as_completed(futures):
+            done(fut.result(), client)
+    finally:
+        if own:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def worker_pids(client) -> list[int]:
+    """Process ids of the cluster's workers (for tests that kill one)."""
+    return sorted(client.run(os.getpid).values())
+
+
+def print_progress(total: int):
+    count = [0]
+
+    def show(r: dict, _client) -> None:
+        count[0] += 1
+        extra = r.get("error") or f"{r.get('passes', 0)} passes"
+        print(f"[{count[0]}/{total}] {r['status']:8s} {r['bag']}: {extra}", file=sys.stderr,
+              flush=True)
+    return show

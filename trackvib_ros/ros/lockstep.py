@@ -1,0 +1,106 @@
+"""A bag through the live suite in one process, in lockstep: the demo's live half.
+
+The suite's five nodes run under one namespace with the given parameter file; a tap node
+replays the bag's block and speed topics onto the suite's ``accel`` and ``speed`` topics
+(io + ros.replay.BagReplayer), one message at a time, spinning until ingest has taken each
+block, so the result does not depend on machine speed. The tap records the suite's
+outputs to an MCAP bag and converts them into a core StationResult, comparable with the
+offline pipeline's (core.pipeline.results.compare).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import rclpy
+from rclpy.serialization import deserialize_message
+from trackvib_msgs.msg import (Alert as AlertMsg, BandLevels, CorrugationReport, PassBy,
+                               TrackModelState)
+
+from ..core.pipeline.results import StationResult
+from ..io.bags import BagWriter
+from .conversions import station_result_from_msgs
+from .qos import events_qos, latched_qos
+from .replay import BagReplayer, ReplayOptions
+from .suite import make_executor, make_suite
+
+OUTPUTS = {"alerts": AlertMsg, "passby": PassBy, "corrugation": CorrugationReport,
+           "band_levels": BandLevels, "model_state": TrackModelState}
+SETTLE_SPINS = 20           # callbacks run after each block so the suite's chain completes
+
+
+@dataclass
+class LiveRun:
+    result: StationResult
+    blocks_replayed: int
+    messages_recorded: int
+    wall_time_s: float
+
+
+def _msgtype(cls) -> str:
+    return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+
+
+def run_live(bag, namespace: str, params_file: Path, output_bag: Path,
+             block_topics: list[str], speed_topics: list[str],
+             on_alert: Callable | None = None, discovery_timeout_s: float = 10.0) -> LiveRun:
+    """Replay ``block_topics`` (and ``speed_topics``) of ``bag`` through the suite."""
+    context = rclpy.context.Context()
+    rclpy.init(args=["trackvib-live", "--ros-args", "--params-file", str(params_file)],
+               context=context)
+    t0 = time.monotonic()
+    nodes = make_suite(namespace, context=context, on_alert=on_alert)
+    tap = rclpy.create_node("trackvib_tap", context=context)
+    replayer = BagReplayer(tap, bag, ReplayOptions(
+        topics=block_topics + speed_topics,
+        remap={**{t: f"{namespace}/accel" for t in block_topics},
+               **{t: f"{namespace}/speed" for t in speed_topics}}))
+    writer = BagWriter(output_bag)
+    collected: dict[str, list[bytes]] = {name: [] for name in OUTPUTS}
+    for name, cls in OUTPUTS.items():
+        topic = f"{namespace}/{name}"
+        writer.add_topic(topic, _msgtype(cls))
+        qos = latched_qos(100) if name in ("alerts", "model_state") else events_qos(4000)
+        tap.create_subscription(cls, topic, lambda raw, t=topic, n=name: (
+            writer.write(t, tap.get_clock().now().nanoseconds, raw),
+            collected[n].append(raw)), qos, raw=True)
+    executor = make_executor("single", context)
+    for n in [*nodes, tap]:
+        executor.add_node(n)
+    ingest = nodes[0]
+
+    def taken(_):
+        k = sum(replayer.published_by_topic.get(t, 0) for t in block_topics)
+        if ingest.stage.blocks_in < k:
+            return False
+        for _ in range(SETTLE_SPINS):
+            executor.spin_once(timeout_sec=0.0)
+        return True
+
+    try:
+        pub = replayer.publishers[block_topics[0]]
+        while pub.get_subscription_count() < 3 and time.monotonic() - t0 < discovery_timeout_s:
+            executor.spin_once(timeout_sec=0.05)
+        replayer.play(lambda timeout_s: executor.spin_once(timeout_sec=timeout_s),
+                      lockstep=taken)
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        result = _result(ingest.node_config.station_id, collected)
+        result.blocks = ingest.stage.blocks_in
+        result.ingest_counters = {k: v for station in ingest.stage.monitors
+                                  for k, v in ingest.stage.counters(station).items() if v}
+    finally:
+        writer.close()
+        executor.shutdown()
+        for n in [*nodes, tap]:
+            n.destroy_node()
+        context.try_shutdown()
+    return LiveRun(result, replayer.published, writer.count, time.monotonic() - t0)
+
+
+def _result(station: str, collected: dict[str, list[bytes]]) -> StationResult:
+    return station_result_from_msgs(station, {k: [deserialize_message(r, OUTPUTS[k])
+                                                  for r in v] for k, v in collected.items()})
