@@ -1,5 +1,7 @@
 # One parameter file for every trackvib node (the /** wildcard matches any node name and
 # namespace). Every parameter is declared with a description: `ros2 param describe`.
+# The same file drives `trackvib run`, `trackvib analyze --params` and `trackvib demo --params`;
+# an unknown key is refused naming the closest valid one (schema: core/pipeline/config.py).
 /**:
   ros__parameters:
     station_id: station
@@ -22,7 +24,7 @@
 
 /**/corrugation:
   ros__parameters:
-    speed_source: axles       # axles | topic | parameter
+    speed_source: auto        # auto (speed_m_s, else the speed topic, else axles) | axles | topic | parameter
     bogie_wheelbase_m: 2.5
     threshold_db: 10.0
     baseline_passes: 3

@@ -92,7 +92,7 @@ def test_analyze_the_rosbags_rs_imu_bags(tmp_path, refdata):
                  "--out", str(out), "--no-progress"]) == 0
     r = json.loads((out / "results.json").read_text())
     assert not r["errors"] and all(b["blocks"] >= 1 for b in r["bags"])
-    segs = [g for st in r["stations"] for g in st["segments"]]
-    assert segs and all(g.get("note", "").startswith("shorter than one PSD segment")
-                        for g in segs)
+    assert r["stations"] and all(not st["segments"] and st["blocks"] >= 1 and
+                                 st["notes"] == ["shorter than one PSD segment: no spectra"]
+                                 for st in r["stations"])
 

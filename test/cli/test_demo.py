@@ -22,12 +22,14 @@ def test_demo_default_on_the_simulated_bag(tmp_path, child_env):
     assert res.returncode == 0, res.stderr[-3000:]
     truth = json.loads((BAGS / "metro_tangent_sim" / "truth.json").read_text())
     report = json.loads((out / "report.json").read_text())
+    assert "live and offline agree" in res.stdout and report["live_equals_offline"]
+    assert "pad stiffness 40.7" in res.stdout and "60.0 km/h (topic)" in res.stdout
     assert report["bag"].endswith("metro_tangent_sim")
+    report = {**report, **report["live"]}
     assert len(report["passes"]) == len(truth["passes"]) == 5
     for p, t in zip(report["passes"], truth["passes"]):
         assert p["speed_m_s"] == pytest.approx(t["speed_m_s"], rel=0.01)   # the speed topic
-        first_axle_s = t["axle_times_ns"][0] * 1e-9
-        assert p["start_s"] < first_axle_s < p["end_s"]
+        assert p["start_ns"] < t["axle_times_ns"][0] < p["end_ns"]
     verdicts = {}
     for r in report["corrugation_reports"]:
         verdicts.setdefault(r["pass_id"], []).append(r)
@@ -70,7 +72,8 @@ def test_demo_on_the_kinematic_bag(tmp_path, child_env):
     assert res.returncode == 0, res.stderr[-3000:]
     assert "ALARM" in res.stdout and "corrugation_risk" in res.stdout
     report = json.loads((out / "report.json").read_text())
-    assert report["blocks"] == 500
+    assert report["blocks"] == 500 and report["live_equals_offline"], report["differences"]
+    report = {**report, **report["live"]}
     assert len(report["passes"]) == 5
     assert all(p["speed_km_h"] == pytest.approx(60, rel=0.05) for p in report["passes"])
     verdicts = {r["pass_id"]: r for r in report["corrugation_reports"]}

@@ -50,7 +50,7 @@ def test_fault_matrix(tmp_path, child_env):
             assert g.spin_while_running(proc, 120, pause, 0.02) == 0
         ingest = g.nodes[0]
         counts = dict(ingest.stage.monitors[STATION].counts)
-        counts["malformed"] = ingest.rejected_malformed
+        counts["malformed"] = ingest.stage.rejected_malformed
     finally:
         g.close()
 

@@ -58,7 +58,7 @@ def test_ingest_restart_between_passes(tmp_path, child_env):
         proc.wait(timeout=60)
         g.close()
     restarted = restarted[0] if restarted else None
-    assert restarted is not None and restarted.blocks_out > 0
+    assert restarted is not None and restarted.stage.blocks_out > 0
     assert len(passes) >= 2                      # before and after the restart
     assert passes[-1].end.sec > passes[0].end.sec
     faults = [a for a in alerts if a.kind == "sensor_fault" and a.severity > 0]

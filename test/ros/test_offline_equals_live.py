@@ -31,5 +31,6 @@ def test_offline_replay_gives_the_live_alerts(tmp_path, child_env):
     assert res.returncode == 0, res.stderr[-2000:]
     report = json.loads((out / "report.json").read_text())
     offline_alerts = [(a["kind"], a["severity"], a["source"], a["pass_id"], a["reason"])
-                      for a in report["alerts"]]
+                      for a in report["live"]["alerts"]]
+    assert report["live_equals_offline"], report["differences"]
     assert live_alerts and offline_alerts == live_alerts

@@ -58,10 +58,10 @@ def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
     try:
         g.spin_until(lambda: proc.poll() is not None and passes, 90, 0.05)
         # a loaded host may still hold Imu messages in the queues: drain them (reliable)
-        g.spin_until(lambda: g.nodes[0].blocks_out >= 12 * 2000 // 200, 20, 0.05)
+        g.spin_until(lambda: g.nodes[0].stage.blocks_out >= 12 * 2000 // 200, 20, 0.05)
     finally:
         proc.wait(timeout=60)
-        blocks_out = g.nodes[0].blocks_out
+        blocks_out = g.nodes[0].stage.blocks_out
         g.close()
     assert blocks_out == 12 * 2000 // 200
     assert bands and bands[0].channel_id == "imu_data"

@@ -36,6 +36,6 @@ def test_simulated_pass_gives_levels_report_alert_and_diagnostics(tmp_path, chil
     assert any(n.startswith("trackvib/test_station/sensor/") for n in names) or \
         "trackvib/test_station/model_fit" in names
     twin = next(n for n in nodes if isinstance(n, TwinNode))
-    assert twin.twin.fits == 3
-    kp = twin.twin.track.support.pad_stiffness_n_m
+    assert twin.stage.fits == 3
+    kp = twin.stage.track.support.pad_stiffness_n_m
     assert kp == pytest.approx(40.73e6, rel=0.05)    # the synthetic track's pads, refitted

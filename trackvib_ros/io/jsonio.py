@@ -1,6 +1,7 @@
 """The one JSON serializer: typed results -> strict JSON (RFC 8259).
 
-Dataclasses become objects (their fields, in order), enums their name (IntEnum, e.g. the
+Dataclasses become objects (their fields, in order, then the properties named in their
+``JSON_PROPERTIES``), enums their name (IntEnum, e.g. the
 severity "WARNING") or value (str enums, e.g. "topic"), numpy arrays and tuples lists,
 numpy scalars numbers, and NaN or infinite floats ``null``: the output always parses with
 a strict parser (``json.loads(..., parse_constant=...)`` raising on NaN).
@@ -31,7 +32,10 @@ def to_jsonable(obj: Any) -> Any:
         v = float(obj)
         return v if math.isfinite(v) else None
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        out = {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        for name in getattr(obj, "JSON_PROPERTIES", ()):     # derived values worth reading
+            out[name] = to_jsonable(getattr(obj, name))
+        return out
     if isinstance(obj, dict):
         return {str(to_jsonable(k)): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, np.ndarray):

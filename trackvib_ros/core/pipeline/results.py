@@ -21,6 +21,8 @@ from .twin import FitOutcome, ModelState
 
 @dataclass(frozen=True)
 class PassRecord:
+    JSON_PROPERTIES = ("speed_km_h",)
+
     pass_id: int
     start_ns: int
     end_ns: int
@@ -103,6 +105,8 @@ class SegmentResult:
 
 @dataclass
 class StationResult:
+    JSON_PROPERTIES = ("resonances_hz",)
+
     station: str
     blocks: int = 0
     ingest_counters: dict = field(default_factory=dict)
@@ -114,9 +118,11 @@ class StationResult:
     model: ModelState | None = None
     alerts: list[Alert] = field(default_factory=list)
     errors: dict = field(default_factory=dict)       # project errors per kind, counted
+    notes: list[str] = field(default_factory=list)   # what could not be computed, and why
 
     @property
     def resonances_hz(self) -> dict[str, float]:
+        """The latest model state's resonance table, {name: Hz}."""
         return {r.name: r.frequency_hz for r in self.model.resonances} if self.model else {}
 
 

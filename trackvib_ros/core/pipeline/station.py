@@ -192,6 +192,8 @@ class StationCollector:
             self.result.ingest_counters = {
                 k: v for k, v in pipeline.ingest.counters(pipeline.station_id).items() if v}
             self.result.errors = dict(pipeline.errors)
+        if self.result.blocks and not self.result.segments:
+            self.result.notes.append("shorter than one PSD segment: no spectra")
         return self.result
 
 
