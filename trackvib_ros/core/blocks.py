@@ -108,12 +108,6 @@ class Block:
         """Time of the sample after the last one, ns: the expected stamp of the next block."""
         return self.stamp_ns + round(self.samples_per_channel * 1e9 / self.sample_rate_hz)
 
-    def channel_index(self, channel_id: str) -> int:
-        for i, ch in enumerate(self.channels):
-            if ch.id == channel_id:
-                return i
-        raise KeyError(f"no channel {channel_id!r} in block from {self.station_id!r}")
-
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Block):
             return NotImplemented

@@ -68,21 +68,3 @@ def resonance_table(track: Track, fmax_hz: float = 1500.0,
     for i, f in enumerate(ws.mode_frequencies_hz):
         table.append(Resonance(f"wheelset_mode_{i + 1}", f, "wheelset resonance (input)"))
     return sorted((r for r in table if r.frequency_hz <= fmax_hz), key=lambda r: r.frequency_hz)
-
-
-def wheel_rail_proximity(track: Track, tolerance: float = 0.1,
-                         table: list[Resonance] | None = None) -> list[tuple[str, str, float]]:
-    """Pairs (track resonance, wheelset mode, frequency ratio) within ``tolerance`` of 1.
-
-    The Beijing ladder study's risk: a track peak close to a wheelset peak.
-    """
-    table = table or resonance_table(track)
-    track_res = [r for r in table if not r.name.startswith("wheelset_mode")]
-    wheel = [r for r in table if r.name.startswith("wheelset_mode")]
-    out = []
-    for t in track_res:
-        for w in wheel:
-            ratio = t.frequency_hz / w.frequency_hz
-            if abs(ratio - 1) <= tolerance:
-                out.append((t.name, w.name, ratio))
-    return out
