@@ -30,7 +30,7 @@ def test_passes_found_with_a_bounded_buffer():
     found, peak_samples = [], 0
     for b in stream_of(4):
         found += ps.feed(b)
-        peak_samples = max(peak_samples, sum(d.shape[1] for _, d in ps._chunks))
+        peak_samples = max(peak_samples, sum(d.shape[1] for _, d, _ in ps._chunks))
     assert [p.pass_id for p in found] == [1, 2, 3, 4]
     assert peak_samples <= (15.0 + 1.0) * FS
     starts = np.array([p.start_ns for p in found]) * 1e-9 - 1e9
