@@ -9,15 +9,13 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip("rclpy")
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from trackvib_msgs.msg import (Alert, BandLevels, CorrugationReport, PassBy,  # noqa: E402
-                               TrackModelState)
 
 from trackvib_ros.core.pipeline.results import alert_sequence, compare  # noqa: E402
 from trackvib_ros.io.analysis import analyze_bags  # noqa: E402
 from trackvib_ros.io.params import load_station_config  # noqa: E402
 from trackvib_ros.io.tracks import load_track  # noqa: E402
 from trackvib_ros.ros.conversions import station_result_from_msgs  # noqa: E402
+from trackvib_ros.ros.suite import OUTPUT_TOPICS  # noqa: E402
 from trackvib_ros.testing.faulty_bags import inject_faults  # noqa: E402
 
 from support.graph import suite_graph  # noqa: E402
@@ -33,14 +31,7 @@ CASES = {"clean": {},
 
 def live_result(tmp_path, bag, child_env):
     g = suite_graph(tmp_path, NS, SETTINGS)
-    rel = QoSProfile(depth=4000, reliability=ReliabilityPolicy.RELIABLE)
-    latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    got = {"passby": g.collect(PassBy, f"{NS}/passby", rel),
-           "corrugation": g.collect(CorrugationReport, f"{NS}/corrugation", rel),
-           "band_levels": g.collect(BandLevels, f"{NS}/band_levels", rel),
-           "model_state": g.collect(TrackModelState, f"{NS}/model_state", latched),
-           "alerts": g.collect(Alert, f"{NS}/alerts", latched)}
+    got = g.collect_outputs(NS, {name: name for name in OUTPUT_TOPICS})
     cmd = [sys.executable, "-m", "trackvib_ros.cli.main", "replay", str(bag), "--rate", "3",
            "--wait-for-subscribers", "20", "--remap",
            f"/trackvib/sim_station/accel:={NS}/accel", f"/trackvib/sim_station/speed:={NS}/speed"]

@@ -5,7 +5,7 @@ import time
 
 import rclpy
 
-from trackvib_ros.ros.suite import make_executor, make_suite
+from trackvib_ros.ros.suite import OUTPUT_TOPICS, make_executor, make_suite, output_qos
 
 
 def params_args(tmp_path, cfg: dict) -> list:
@@ -37,6 +37,12 @@ class Graph:
             cls, topic, got.append if transform is None else lambda m: got.append(transform(m)),
             qos)
         return got
+
+    def collect_outputs(self, namespace: str, names: dict[str, str]) -> dict[str, list]:
+        """{key: list filling with the messages of suite output topic name} for
+        ``names`` = {key: output name (ros.suite.OUTPUT_TOPICS)}."""
+        return {key: self.collect(OUTPUT_TOPICS[name][0], f"{namespace}/{name}",
+                                  output_qos(name)) for key, name in names.items()}
 
     def spin_for(self, seconds: float, step: float = 0.02) -> None:
         end = time.monotonic() + seconds

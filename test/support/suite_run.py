@@ -3,9 +3,8 @@ import json
 import subprocess
 import sys
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray
-from trackvib_msgs.msg import Alert, BandLevels, CorrugationReport, PassBy
 
 from support.graph import suite_graph
 
@@ -19,14 +18,10 @@ def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None,
     cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
            "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
     g = suite_graph(tmp_path, NS, cfg, executor=executor)
-    rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    got = {"bands": g.collect(BandLevels, f"{NS}/band_levels", rel),
-           "reports": g.collect(CorrugationReport, f"{NS}/corrugation", rel),
-           "passes": g.collect(PassBy, f"{NS}/passby", rel),
-           "alerts": g.collect(Alert, f"{NS}/alerts", latched),
-           "diag": g.collect(DiagnosticArray, "/diagnostics", rel)}
+    got = g.collect_outputs(NS, {"bands": "band_levels", "reports": "corrugation",
+                                 "passes": "passby", "alerts": "alerts"})
+    got["diag"] = g.collect(DiagnosticArray, "/diagnostics",
+                            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     proc = subprocess.Popen([sys.executable, "-m", HELPER, f"{NS}/accel", json.dumps(spec)],
                             env=child_env)
     try:

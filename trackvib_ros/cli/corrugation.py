@@ -1,15 +1,13 @@
 """``trackvib corrugation FILE... --fs HZ --speed-kmh V [--baseline FILE...] [--json]``.
 
 Per file and channel: dominant peaks with wavelengths, EN 13231 band RMS, the corrugation
-risk in [0, 1] with its terms, and a verdict (``corrugated`` when risk >= 0.5). Baseline
+risk in [0, 1] with its terms, and a verdict (``corrugated`` when risk >= --risk-warning,
+0.5 by default, as the risk_warning parameter). Baseline
 files (known-normal sections) set the normal 1/3-octave levels.
 """
 from __future__ import annotations
 
-import json
-import math
-
-from ..core.pipeline.corrugation import Baseline, analyse_record, corrugation_risk
+from ..core.pipeline.corrugation import judge_records
 from ..io.arrays import load_columns
 
 
@@ -31,7 +29,7 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _channels(path, args):
+def _columns(path, args):
     x, names = load_columns(path)
     if args.speed_column:
         if args.speed_column not in names:
@@ -47,11 +45,27 @@ def _channels(path, args):
         yield n, x[names.index(n)], v
 
 
-def _r(v, nd=3):
-    return None if v is None or not math.isfinite(v) else round(float(v), nd)
+def _channels(paths, args):
+    for path in paths:
+        yield from ((path, n, x, v) for n, x, v in _columns(path, args))
+
+
+def _record_json(r) -> dict:
+    a = r.analysis
+    return {"file": r.file, "channel": r.channel, "speed_m_s": r.speed_m_s,
+            "peaks": [{"frequency_hz": p.frequency_hz, "wavelength_m": p.wavelength_m,
+                       "level_db_re_1e-6_m_s2": p.level_db, "snr_db": p.snr_db,
+                       "polygon_order": p.polygon_order,
+                       "nearest_resonance": p.nearest_resonance} for p in a.peaks],
+            "wavelength_bands": [{"lower_m": lo, "upper_m": hi, "rms_m_s2": v} for lo, hi, v in
+                                 zip(a.band_lower_m, a.band_upper_m, a.band_rms_m_s2)],
+            "risk": r.risk.value, "risk_terms": dict(r.risk.terms),
+            "verdict": "corrugated" if r.corrugated else "normal"}
 
 
 def run(args) -> int:
+    from ..io.jsonio import dumps
+
     resonances = None
     if args.preset:
         from ..core.pipeline.config import TwinConfig
@@ -60,33 +74,16 @@ def run(args) -> int:
         from ..core.track.presets import preset
         resonances = corrugation_resonances(
             TwinStage(TwinConfig(), preset(args.preset)).resonances.items())
-    baseline = Baseline()
-    for path in args.baseline:
-        for _, x, v in _channels(path, args):
-            a = analyse_record(x, args.fs, v, args.segment)
-            baseline.learn(a.third_octave_mid_hz, a.third_octave_db)
-    out = []
-    for path in args.files:
-        for name, x, v in _channels(path, args):
-            a = analyse_record(x, args.fs, v, args.segment, resonances)
-            risk = corrugation_risk(a, baseline if baseline.passes else None, resonances)
-            out.append({
-                "file": path, "channel": name, "speed_m_s": _r(v),
-                "peaks": [{"frequency_hz": _r(p.frequency_hz, 2), "wavelength_m": _r(p.wavelength_m, 5),
-                           "level_db_re_1e-6_m_s2": _r(p.level_db, 2), "snr_db": _r(p.snr_db, 1),
-                           "polygon_order": _r(p.polygon_order, 2),
-                           "nearest_resonance": p.nearest_resonance} for p in a.peaks],
-                "wavelength_bands": [{"lower_m": lo, "upper_m": hi, "rms_m_s2": _r(r, 5)}
-                                     for lo, hi, r in zip(a.band_lower_m, a.band_upper_m,
-                                                          a.band_rms_m_s2)],
-                "risk": _r(risk.value), "risk_terms": {k: _r(t) for k, t in risk.terms.items()},
-                "verdict": "corrugated" if risk.value >= args.risk_warning else "normal"})
+    baseline, verdicts = judge_records(
+        _channels(args.files, args), args.fs, _channels(args.baseline, args),
+        resonances=resonances, segment_length=args.segment, risk_warning=args.risk_warning)
+    out = [_record_json(r) for r in verdicts]
     if args.json:
-        print(json.dumps({"baseline_records": baseline.passes, "results": out}, indent=2))
+        print(dumps({"baseline_records": baseline.passes, "results": out}, indent=2))
     else:
         for r in out:
             top = r["peaks"][0] if r["peaks"] else None
-            peak = (f"{top['frequency_hz']} Hz / {top['wavelength_m'] * 1e3:.1f} mm, snr "
-                    f"{top['snr_db']} dB" if top else "no peak")
+            peak = (f"{top['frequency_hz']:.2f} Hz / {top['wavelength_m'] * 1e3:.1f} mm, snr "
+                    f"{top['snr_db']:.1f} dB" if top else "no peak")
             print(f"{r['file']} [{r['channel']}]: {r['verdict']:10s} risk {r['risk']:.2f}  {peak}")
-    return 1 if any(r["verdict"] == "corrugated" for r in out) else 0
+    return 1 if any(r.corrugated for r in verdicts) else 0

@@ -1,7 +1,6 @@
 """``trackvib model bounds|resonances|receptance|decay|dispersion|show``: the track twin."""
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -10,6 +9,7 @@ from ..core.track.periodic import analyse, dispersion
 from ..core.track.receptance import decay_rate_db_m, decay_rate_third_octave, rail_receptance
 from ..core.track.resonances import resonance_table
 from ..io.tracks import dump_track, load_track
+from ..io.jsonio import dumps
 
 
 def add_parser(sub) -> None:
@@ -37,10 +37,6 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _r(v: float, nd: int = 3):
-    return None if not math.isfinite(v) else round(float(v), nd)
-
-
 def run(args) -> int:
     track = load_track(args.track or args.preset, args.set)
     if args.what == "show":
@@ -48,58 +44,58 @@ def run(args) -> int:
         return 0
     if args.what == "bounds":
         res = analyse(track, args.fmax)
-        doc = {"bounding_frequencies_hz": [_r(f) for f in res.bounding_frequencies_hz],
+        doc = {"bounding_frequencies_hz": [float(f) for f in res.bounding_frequencies_hz],
                "mode_types": [b.mode_type for b in res.bounding],
-               "stop_bands_hz": [[_r(lo), _r(hi)] for lo, hi in res.stop_bands_hz],
-               "stop_band_total_hz": _r(res.stop_band_total_hz),
-               "pinned_pinned_hz": _r(res.first("pinned_pinned"))}
+               "stop_bands_hz": [[float(lo), float(hi)] for lo, hi in res.stop_bands_hz],
+               "stop_band_total_hz": float(res.stop_band_total_hz),
+               "pinned_pinned_hz": float(res.first("pinned_pinned"))}
         return _emit(args, doc, [("frequency_hz", "mode_type")] +
                      [(d["bounding_frequencies_hz"][i], d["mode_types"][i])
                       for d in [doc] for i in range(len(doc["mode_types"]))])
     if args.what == "resonances":
-        doc = [{"name": r.name, "frequency_hz": _r(r.frequency_hz), "meaning": r.meaning}
+        doc = [{"name": r.name, "frequency_hz": float(r.frequency_hz), "meaning": r.meaning}
                for r in resonance_table(track, args.fmax)]
         return _emit(args, doc, [("name", "frequency_hz", "meaning")] +
                      [(d["name"], d["frequency_hz"], d["meaning"]) for d in doc])
     freqs = np.geomspace(args.fmin, args.fmax, args.points)
     if args.what == "receptance":
         rec = rail_receptance(track, freqs, args.position)
-        doc = {"position": args.position, "frequencies_hz": [_r(f) for f in freqs],
+        doc = {"position": args.position, "frequencies_hz": [float(f) for f in freqs],
                "receptance_magnitude_m_n": [float(abs(v)) for v in rec.values_m_n],
-               "receptance_phase_deg": [_r(math.degrees(np.angle(v)), 2) for v in rec.values_m_n]}
+               "receptance_phase_deg": [math.degrees(np.angle(v)) for v in rec.values_m_n]}
         _plot(args, freqs, np.abs(rec.values_m_n), "receptance |H| (m/N)", log=True)
         return _emit(args, doc, [("frequency_hz", "magnitude_m_n", "phase_deg")] +
                      list(zip(doc["frequencies_hz"], doc["receptance_magnitude_m_n"],
                               doc["receptance_phase_deg"])))
     if args.what == "decay" and args.bands:
         mids, dr = decay_rate_third_octave(track, args.fmin, args.fmax)
-        doc = {"method": "en15461_third_octave", "mid_frequencies_hz": [_r(f) for f in mids],
-               "decay_rate_db_m": [_r(v, 4) for v in dr]}
+        doc = {"method": "en15461_third_octave", "mid_frequencies_hz": [float(f) for f in mids],
+               "decay_rate_db_m": [float(v) for v in dr]}
         _plot(args, mids, dr, "decay rate (dB/m)", log=True)
         return _emit(args, doc, [("mid_frequency_hz", "decay_rate_db_m")] +
                      list(zip(doc["mid_frequencies_hz"], doc["decay_rate_db_m"])))
     if args.what == "decay":
         dr = decay_rate_db_m(track, freqs, args.method)
-        doc = {"method": args.method, "frequencies_hz": [_r(f) for f in freqs],
-               "decay_rate_db_m": [_r(v, 4) for v in dr]}
+        doc = {"method": args.method, "frequencies_hz": [float(f) for f in freqs],
+               "decay_rate_db_m": [float(v) for v in dr]}
         _plot(args, freqs, dr, "decay rate (dB/m)", log=True)
         return _emit(args, doc, [("frequency_hz", "decay_rate_db_m")] +
                      list(zip(doc["frequencies_hz"], doc["decay_rate_db_m"])))
     mus, f = dispersion(track)
     keep = f.min(axis=0) <= args.fmax
-    doc = {"mu_rad": [_r(m, 4) for m in mus], "branches_hz": f[:, keep].T.round(3).tolist()}
+    doc = {"mu_rad": [float(m) for m in mus], "branches_hz": f[:, keep].T}
     _plot(args, mus, f[:, keep], "frequency (Hz)", xlabel="propagation constant mu (rad)")
     return _emit(args, doc, [("mu_rad", *[f"branch{i}_hz" for i in range(int(keep.sum()))])] +
-                 [(m, *row) for m, row in zip(doc["mu_rad"], f[:, keep].round(3).tolist())])
+                 [(m, *row) for m, row in zip(doc["mu_rad"], f[:, keep].tolist())])
 
 
 def _emit(args, doc, rows) -> int:
     if args.json:
-        print(json.dumps(doc, indent=2))
+        print(dumps(doc, indent=2))
     else:
         sep = "," if args.csv else "\t"
         for row in rows:
-            print(sep.join(str(v) for v in row))
+            print(sep.join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row))
     return 0
 
 

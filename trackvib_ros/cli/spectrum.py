@@ -1,11 +1,10 @@
 """``trackvib spectrum FILE --fs HZ [--json]``: levels, bands and peaks of a CSV/NPY recording."""
 from __future__ import annotations
 
-import json
-import math
 
 from ..core.signal.summary import summarize
 from ..io.arrays import load_columns
+from ..io.jsonio import dumps
 
 
 def add_parser(sub) -> None:
@@ -22,24 +21,20 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _num(v: float):
-    return None if not math.isfinite(v) else round(float(v), 4)
-
-
 def to_json(summaries) -> dict:
     return {"channels": [{
         "channel": s.channel,
-        "rms_m_s2": _num(s.rms_m_s2),
-        "level_db_re_1e-6_m_s2": _num(s.overall_level_db),
-        "wk_weighted_rms_m_s2": _num(s.wk_rms_m_s2),
-        "wk_weighted_level_db_re_1e-6_m_s2": _num(s.wk_level_db),
+        "rms_m_s2": s.rms_m_s2,
+        "level_db_re_1e-6_m_s2": s.overall_level_db,
+        "wk_weighted_rms_m_s2": s.wk_rms_m_s2,
+        "wk_weighted_level_db_re_1e-6_m_s2": s.wk_level_db,
         "third_octave_bands": [{
-            "nominal_hz": label, "mid_frequency_hz": _num(f),
-            "level_psd_db_re_1e-6_m_s2": _num(lp), "level_filter_bank_db_re_1e-6_m_s2": _num(lf)}
+            "nominal_hz": label, "mid_frequency_hz": f,
+            "level_psd_db_re_1e-6_m_s2": lp, "level_filter_bank_db_re_1e-6_m_s2": lf}
             for label, f, lp, lf in zip(s.band_labels, s.band_mid_hz, s.band_levels_psd_db,
                                         s.band_levels_filter_bank_db)],
-        "peaks": [{"frequency_hz": _num(p.frequency_hz), "width_hz": _num(p.width_hz),
-                   "level_db_re_1e-6_m_s2": _num(p.level_db), "snr_db": _num(p.snr_db)}
+        "peaks": [{"frequency_hz": p.frequency_hz, "width_hz": p.width_hz,
+                   "level_db_re_1e-6_m_s2": p.level_db, "snr_db": p.snr_db}
                   for p in s.peaks],
     } for s in summaries]}
 
@@ -49,7 +44,7 @@ def run(args) -> int:
     summaries = summarize(samples, args.fs, names, args.f_low, args.f_high, args.segment,
                           args.peaks)
     if args.json:
-        print(json.dumps(to_json(summaries), indent=2))
+        print(dumps(to_json(summaries), indent=2))
         return 0
     for s in summaries:
         print(f"{s.channel}: rms {s.rms_m_s2:.4g} m/s^2, level {s.overall_level_db:.1f} dB "

@@ -16,18 +16,14 @@ from typing import Callable
 
 import rclpy
 from rclpy.serialization import deserialize_message
-from trackvib_msgs.msg import (Alert as AlertMsg, BandLevels, CorrugationReport, PassBy,
-                               TrackModelState)
 
 from ..core.pipeline.results import StationResult
 from ..io.bags import BagWriter
 from .conversions import station_result_from_msgs
-from .qos import events_qos, latched_qos
 from .replay import BagReplayer, ReplayOptions
-from .suite import make_executor, make_suite
+from .suite import OUTPUT_TOPICS, make_executor, make_suite, output_qos
 
-OUTPUTS = {"alerts": AlertMsg, "passby": PassBy, "corrugation": CorrugationReport,
-           "band_levels": BandLevels, "model_state": TrackModelState}
+OUTPUTS = {name: cls for name, (cls, _) in OUTPUT_TOPICS.items()}
 SETTLE_SPINS = 20           # callbacks run after each block so the suite's chain completes
 
 
@@ -62,10 +58,9 @@ def run_live(bag, namespace: str, params_file: Path, output_bag: Path,
     for name, cls in OUTPUTS.items():
         topic = f"{namespace}/{name}"
         writer.add_topic(topic, _msgtype(cls))
-        qos = latched_qos(100) if name in ("alerts", "model_state") else events_qos(4000)
         tap.create_subscription(cls, topic, lambda raw, t=topic, n=name: (
             writer.write(t, tap.get_clock().now().nanoseconds, raw),
-            collected[n].append(raw)), qos, raw=True)
+            collected[n].append(raw)), output_qos(name), raw=True)
     executor = make_executor("single", context)
     for n in [*nodes, tap]:
         executor.add_node(n)

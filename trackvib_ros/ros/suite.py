@@ -12,12 +12,30 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, \
     SingleThreadedExecutor
 
+from rclpy.qos import QoSProfile
+from trackvib_msgs.msg import (Alert as AlertMsg, BandLevels, CorrugationReport, PassBy,
+                               TrackModelState)
+
 from .alerts import AlertsNode
 from .corrugation import CorrugationNode
 from .ingest import IngestNode
 from .params import ParameterError
+from .qos import events_qos, latched_qos
 from .spectral import SpectralNode
 from .twin import TwinNode
+
+#: The suite's outputs that describe a station's analysis (topic under the namespace:
+#: message class, latched), as ros.lockstep and the tests subscribe to them.
+OUTPUT_TOPICS = {"alerts": (AlertMsg, True), "passby": (PassBy, False),
+                 "corrugation": (CorrugationReport, False), "band_levels": (BandLevels, False),
+                 "model_state": (TrackModelState, True)}
+
+
+def output_qos(name: str, depth: int = 4000) -> QoSProfile:
+    """A subscriber QoS that receives every message of output ``name`` (late joiners get
+    the latched ones)."""
+    return latched_qos(100) if OUTPUT_TOPICS[name][1] else events_qos(depth)
+
 
 NODES = {"ingest": IngestNode, "spectral": SpectralNode, "corrugation": CorrugationNode,
          "twin": TwinNode, "alerts": AlertsNode}

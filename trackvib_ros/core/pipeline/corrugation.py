@@ -244,3 +244,37 @@ def analyse_record(samples, sample_rate_hz: float, speed_m_s: float,
     est.feed(x[np.newaxis])
     return passing_analysis(est.psd()[0], cfg.resolution_hz, speed_m_s,
                             averages=est.effective_averages, resonances=resonances, **kwargs)
+
+
+@dataclass(frozen=True)
+class RecordVerdict:
+    """One channel of one recording judged against the baseline: ``corrugated`` when the
+    risk reaches ``risk_warning`` (the pass stage's rule)."""
+
+    file: str
+    channel: str
+    speed_m_s: float
+    analysis: PassAnalysis
+    risk: Risk
+    corrugated: bool
+
+
+def judge_records(records, sample_rate_hz: float, baseline_records=(), *,
+                  resonances: dict | None = None, segment_length: int | None = None,
+                  risk_warning: float = 0.5) -> tuple[Baseline, list[RecordVerdict]]:
+    """Corrugation verdicts of whole recordings.
+
+    ``records`` and ``baseline_records`` hold (file, channel, samples m/s^2, speed m/s);
+    the baseline records (known-normal sections) are learnt first as the normal
+    1/3-octave levels. Returns the baseline and one verdict per record.
+    """
+    baseline = Baseline()
+    for _, _, x, v in baseline_records:
+        a = analyse_record(x, sample_rate_hz, v, segment_length)
+        baseline.learn(a.third_octave_mid_hz, a.third_octave_db)
+    out = []
+    for file, channel, x, v in records:
+        a = analyse_record(x, sample_rate_hz, v, segment_length, resonances)
+        risk = corrugation_risk(a, baseline if baseline.passes else None, resonances)
+        out.append(RecordVerdict(str(file), channel, v, a, risk, risk.value >= risk_warning))
+    return baseline, out
