@@ -24,8 +24,8 @@
 
 /**/corrugation:
   ros__parameters:
-    speed_source: auto        # auto (speed_m_s, else the speed topic, else axles) | axles | topic | parameter
-    bogie_wheelbase_m: 2.5
+    speed_source: auto        # auto (speed_m_s, else the speed topic, else the rail signals) | parameter | topic | signals
+    vehicles: ""              # the vehicle table of the axle-pattern speed: "" (shipped), names, or a YAML file (config/vehicles.yaml)
     threshold_db: 10.0
     baseline_passes: 3
     risk_warning: 0.5

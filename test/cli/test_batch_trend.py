@@ -51,7 +51,10 @@ def bags(tmp_path_factory):
 
 
 def rows_without_paths(dataset):
-    return [{k: v for k, v in r.items() if k != "bag"} for r in read_dataset(dataset)]
+    """The rows without the bag paths, NaN as None (an unknown speed is NaN in Parquet, and
+    NaN != NaN)."""
+    return [{k: None if isinstance(v, float) and math.isnan(v) else v for k, v in r.items()
+             if k != "bag"} for r in read_dataset(dataset)]
 
 
 @pytest.mark.slow

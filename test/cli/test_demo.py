@@ -65,6 +65,9 @@ def test_demo_default_on_the_simulated_bag(tmp_path, child_env):
 
 @pytest.mark.slow
 def test_demo_on_the_kinematic_bag(tmp_path, child_env):
+    """The kinematic model (no quasi-static deflection, no speed topic) gives the rail
+    signals nothing to find the speed from: every pass says so, and is judged in frequency
+    (1000 Hz near pinned-pinned, no wavelength claimed)."""
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "demo",
                           str(BAGS / "metro_tangent_corrugation"), "--out", str(out)],
@@ -75,16 +78,19 @@ def test_demo_on_the_kinematic_bag(tmp_path, child_env):
     assert report["blocks"] == 500 and report["live_equals_offline"], report["differences"]
     report = {**report, **report["live"]}
     assert len(report["passes"]) == 5
-    assert all(p["speed_km_h"] == pytest.approx(60, rel=0.05) for p in report["passes"])
+    assert all(p["speed_m_s"] is None and p["speed_source"] == "unknown" and
+               "match no vehicle" in p["speed_reason"] for p in report["passes"])
+    assert "speed unknown" in res.stdout
     verdicts = {r["pass_id"]: r for r in report["corrugation_reports"]}
     for k in (4, 5):
-        assert verdicts[k]["verdict"].startswith("corrugated")
-        assert verdicts[k]["peaks"][0]["wavelength_mm"] == pytest.approx(1000 / 60, rel=0.05)
-        assert verdicts[k]["peaks"][0]["nearest_resonance"] == "pinned_pinned"
+        assert verdicts[k]["verdict"] == "corrugated: 1000 Hz (no wavelength) near pinned_pinned"
+        assert verdicts[k]["peaks"][0]["frequency_hz"] == pytest.approx(1000, rel=0.01)
+        assert verdicts[k]["peaks"][0]["wavelength_mm"] is None
     for k in (1, 2, 3):
         assert verdicts[k]["verdict"] == "baseline learning"
-    kinds = {(a["kind"], a["severity"]) for a in report["alerts"]}
-    assert ("corrugation_risk", "ALARM") in kinds and ("resonance", "WARNING") in kinds
+    kinds = {(a["kind"], a["severity"], a["condition"]) for a in report["alerts"]}
+    assert {("corrugation_risk", "ALARM", "risk"), ("resonance", "WARNING", "passing_frequency"),
+            ("corrugation_risk", "INFO", "speed")} <= kinds
     pad = next(p for p in report["model"]["parameters"]
                if p["name"] == "support.pad_stiffness_n_m")
     assert pad["value"] == pytest.approx(40.73e6, rel=0.05)

@@ -55,6 +55,6 @@ def test_bad_files_exit_2_with_a_message(tmp_path):
     out = run_cli("spectrum", str(tmp_path / "missing.npy"), "--fs", "1000")
     assert out.returncode == 2 and "no such file" in out.stderr
     good = tmp_path / "good.npy"
-    np.save(good, np.ones(5000))
+    np.save(good, np.random.default_rng(0).normal(size=5000))
     out = run_cli("spectrum", str(good), "--fs", "-5")
     assert out.returncode == 2 and "sample_rate_hz" in out.stderr

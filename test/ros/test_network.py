@@ -33,7 +33,7 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
     params = tmp_path / "p.yaml"
     params.write_text(json.dumps({"/**": {"ros__parameters": {
         "reliable": True, "queue_depth": 2000, "baseline_passes": 1, "hop_s": 1.0,
-        "track": "metro-tangent-dtvi"}}}))
+        "track": "metro-tangent-dtvi", "speed_m_s": 60 / 3.6}}}))
     suites = [subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "run",
                                 "--params", str(params), "--namespace", f"/trackvib/{st}"],
                                env=child_env, stdout=subprocess.DEVNULL,

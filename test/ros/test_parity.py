@@ -26,7 +26,9 @@ SETTINGS = {"reliable": True, "queue_depth": 4000, "station_id": "parity"}
 # faults placed so that every kind hits: blocks 0-53 are pass 1 and the quiet after it
 CASES = {"clean": {},
          "nan_gap_repeat": {"nan": 20, "gap": 75, "repeat": 130},
-         "rate_dead": {"rate": 30, "dead": 180}}
+         "rate_dead": {"rate": 30, "dead": 180},
+         "no_speed_topic": {}}
+SPEED_TOPIC = "/trackvib/sim_station/speed"
 
 
 def live_result(tmp_path, bag, child_env):
@@ -49,19 +51,31 @@ def live_result(tmp_path, bag, child_env):
 @pytest.mark.parametrize("case", list(CASES))
 def test_live_and_offline_agree(tmp_path, child_env, case):
     bag = BAG
-    if CASES[case]:
+    if case != "clean":
         bag = tmp_path / "faulty"
-        inject_faults(BAG, bag, CASES[case])
+        inject_faults(BAG, bag, CASES[case], (SPEED_TOPIC,) if case == "no_speed_topic" else ())
     live = live_result(tmp_path, bag, child_env)
     config = load_station_config(None, {n: dict(SETTINGS) for n in
                                         ("ingest", "spectral", "corrugation", "twin", "alerts")})
     offline = analyze_bags([bag], config, load_track(config.twin.track)).stations[0]
     assert live.passes and live.band_frames and live.corrugation_reports
     assert compare(live, offline) == []
-    if case == "clean":
+    if case in ("clean", "no_speed_topic"):
         assert len(offline.passes) == 5 and len(offline.model_fits) == 5
         assert ("corrugation_risk", "ALARM") in {(a[1], a[2]) for a in alert_sequence(live.alerts)}
-    else:
+    if case == "no_speed_topic":
+        # the speed from the rail signals: every pass within 2 % of 60 km/h or unknown, at
+        # least 4 of 5 known, and the verdicts those passes get with the speed topic
+        with_topic = analyze_bags([BAG], config, load_track(config.twin.track)).stations[0]
+        known = [p for p in live.passes if p.speed_source.value != "unknown"]
+        assert len(known) >= 4 and all(abs(p.speed_km_h / 60 - 1) < 0.02 for p in known)
+        assert all(p.speed_source.value == "axles" and p.axles == 4 for p in known)
+        ref = {(r.pass_id, r.channel): r.verdict for r in with_topic.corrugation_reports}
+        assert {(r.pass_id, r.channel): r.verdict for r in live.corrugation_reports
+                if r.pass_id in {p.pass_id for p in known}} == \
+            {k: v for k, v in ref.items() if k[0] in {p.pass_id for p in known}}
+        assert all(p.speed_source.value == "topic" for p in with_topic.passes)
+    elif case != "clean":
         faults = {a.condition for a in offline.alerts if a.kind == "sensor_fault"}
         expected = {"nan": "nan", "gap": "sequence_gap", "repeat": "sequence_repeat",
                     "rate": "rate_mismatch", "dead": "flat_line"}

@@ -75,10 +75,10 @@ def test_imu_stream_at_2_khz_is_analysed_like_blocks(tmp_path, child_env):
 
 def test_invalid_parameters_are_refused_at_start_up_naming_them(tmp_path, child_env):
     pfile = tmp_path / "bad.yaml"
-    pfile.write_text(json.dumps({"/**": {"ros__parameters": {"bogie_wheelbase_m": -1.0}}}))
+    pfile.write_text(json.dumps({"/**": {"ros__parameters": {"threshold_db": -1.0}}}))
     out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
                           str(pfile)], capture_output=True, text=True, timeout=60, env=child_env)
-    assert out.returncode == 2 and "bogie_wheelbase_m" in out.stderr
+    assert out.returncode == 2 and "threshold_db" in out.stderr
     pfile.write_text(json.dumps({"/**": {"ros__parameters": {"track": "no-such-track"}}}))
     out = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
                           str(pfile)], capture_output=True, text=True, timeout=60, env=child_env)
@@ -103,14 +103,14 @@ def test_invalid_parameters_are_refused_at_run_time_and_old_value_kept():
             ex.spin_until_future_complete(fut, timeout_sec=10)
             return fut.result().results[0]
 
-        r = set_param("bogie_wheelbase_m", 0.1)
-        assert not r.successful and "bogie_wheelbase_m" in r.reason
-        assert node.config.bogie_wheelbase_m == 2.5
+        r = set_param("threshold_db", 0.1)
+        assert not r.successful and "threshold_db" in r.reason
+        assert node.config.threshold_db == 10.0
         r = set_param("risk_warning", 0.9)
         assert not r.successful and "risk_warning" in r.reason
-        r = set_param("bogie_wheelbase_m", 2.2)
-        assert r.successful and node.config.bogie_wheelbase_m == 2.2
-        assert node.get_parameter("bogie_wheelbase_m").value == 2.2
+        r = set_param("threshold_db", 12.0)
+        assert r.successful and node.config.threshold_db == 12.0
+        assert node.get_parameter("threshold_db").value == 12.0
     finally:
         ex.shutdown()
         node.destroy_node()

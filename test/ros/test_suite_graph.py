@@ -6,6 +6,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 from trackvib_msgs.msg import Alert  # noqa: E402
 
+from trackvib_msgs.msg import PassBy  # noqa: E402
 from trackvib_ros.ros.twin import TwinNode  # noqa: E402
 
 
@@ -18,7 +19,8 @@ def test_simulated_pass_gives_levels_report_alert_and_diagnostics(tmp_path, chil
     got, nodes = run_suite(tmp_path, child_env, SPEC,
                            until=lambda g: len(g["reports"]) >= 3, executor=executor)
     assert len(got["passes"]) == 3
-    assert all(p.speed_m_s == pytest.approx(60 / 3.6, rel=0.02) for p in got["passes"])
+    assert all(p.speed_m_s == pytest.approx(60 / 3.6, rel=0.02) and
+               p.speed_source == PassBy.SPEED_SOURCE_PARAMETER for p in got["passes"])
     rail_bands = [b for b in got["bands"] if b.channel_id == "rail_mid"]
     assert rail_bands and {b.method for b in rail_bands} == {0, 1}
     assert rail_bands[0].reference_value == 1e-6 and rail_bands[0].reference_unit == "m/s^2"

@@ -15,8 +15,11 @@ NS = "/trackvib/test"
 def run_suite(tmp_path, child_env, spec, params=None, seconds=60.0, until=None,
               executor="single"):
     """Run the suite in this process against a publisher process; collect outputs."""
+    # the kinematic passes carry no speed the rail signals could give reliably (their
+    # Winkler bowls overlap within a bogie): the station is told the line speed
     cfg = {"reliable": True, "queue_depth": 2000, "station_id": "test_station",
-           "baseline_passes": 2, "hop_s": 1.0, **(params or {})}
+           "baseline_passes": 2, "hop_s": 1.0, "speed_m_s": spec["speed_kmh"] / 3.6,
+           **(params or {})}
     g = suite_graph(tmp_path, NS, cfg, executor=executor)
     got = g.collect_outputs(NS, {"bands": "band_levels", "reports": "corrugation",
                                  "passes": "passby", "alerts": "alerts"})

@@ -22,7 +22,9 @@ def add_parser(sub) -> None:
                                    "default: the parameter file's, else metro-tangent-dtvi)")
     p.add_argument("--speed-kmh", type=float,
                    help="train speed for every pass (default: the bag's <ns>/speed topic, "
-                        "else the axle spacing)")
+                        "else the rail signals, else unknown)")
+    p.add_argument("--vehicles", help="vehicle table of the axle-pattern speed: names from the "
+                                      "shipped table or a YAML file (the vehicles parameter)")
     p.add_argument("--frame", type=float, help="spectral hop (spectrogram frame), s "
                                                "(the hop_s parameter)")
     p.add_argument("--no-progress", action="store_true")
@@ -45,6 +47,8 @@ def options(args) -> dict[str, dict]:
         extra["twin"]["track"] = args.track
     if args.frame is not None:
         extra["spectral"]["hop_s"] = args.frame
+    if args.vehicles is not None:
+        extra["corrugation"]["vehicles"] = args.vehicles
     return extra
 
 

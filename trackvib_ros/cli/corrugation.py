@@ -8,46 +8,63 @@ files (known-normal sections) set the normal 1/3-octave levels.
 from __future__ import annotations
 
 from ..core.pipeline.corrugation import judge_records
-from ..io.arrays import load_columns
+from ..io.arrays import load_table
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("corrugation", help="corrugation analysis of CSV/NPY recordings")
     p.add_argument("files", nargs="+")
-    p.add_argument("--fs", type=float, required=True, help="sample rate, Hz")
-    sp = p.add_mutually_exclusive_group(required=True)
+    p.add_argument("--fs", type=float, help="sample rate, Hz (default: from the time column)")
+    sp = p.add_mutually_exclusive_group()
     sp.add_argument("--speed-kmh", type=float, help="train speed, km/h")
-    sp.add_argument("--speed-column", help="column holding the speed in km/h")
-    p.add_argument("--columns", help="comma-separated columns to analyse (default: all others)")
+    sp.add_argument("--speed-column", help="column holding the speed (km/h unless its header "
+                                           "says m/s; default: the recognised speed column)")
+    p.add_argument("--columns", help="comma-separated columns to analyse (default: every "
+                                     "acceleration column; time, position, speed and "
+                                     "constant columns are recognised and left out)")
+    p.add_argument("--decimal", choices=(".", ","), default=".", help="decimal mark of a CSV")
     p.add_argument("--baseline", nargs="*", default=[], help="known-normal recordings")
     p.add_argument("--preset", help="track preset whose resonances are matched")
     p.add_argument("--segment", type=int, help="Welch segment length, samples")
     p.add_argument("--risk-warning", type=float, default=0.5,
                    help="risk from which a channel is 'corrugated' (the risk_warning "
                         "parameter, default 0.5)")
+    p.add_argument("--min-tone-db", type=float, default=40.0,
+                   help="a peak counts as a tone only from this level, dB re 1e-6 m/s^2 "
+                        "(the min_tone_level_db parameter, default 40)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
 
 def _columns(path, args):
-    x, names = load_columns(path)
-    if args.speed_column:
-        if args.speed_column not in names:
-            raise ValueError(f"{path}: no column {args.speed_column!r}; columns: {names}")
-        v = float(x[names.index(args.speed_column)].mean()) / 3.6
-    else:
+    """(name, samples, speed m/s, sample rate Hz) of the file's acceleration columns (or
+    those named in --columns)."""
+    table = load_table(path, args.decimal)
+    fs = table.sample_rate_hz(args.fs)
+    if args.speed_kmh is not None:
         v = args.speed_kmh / 3.6
-    wanted = args.columns.split(",") if args.columns else \
-        [n for n in names if n != args.speed_column]
-    for n in wanted:
-        if n not in names:
-            raise ValueError(f"{path}: no column {n!r}; columns: {names}")
-        yield n, x[names.index(n)], v
+    else:
+        v = table.speed_m_s(args.speed_column)
+        if v is None:
+            raise ValueError(f"{path}: no speed column: give --speed-kmh or --speed-column")
+    for n in table.signals(args.columns.split(",") if args.columns else None):
+        yield n, table.column(n), v, fs
 
 
 def _channels(paths, args):
+    rates = set()
     for path in paths:
-        yield from ((path, n, x, v) for n, x, v in _columns(path, args))
+        for n, x, v, fs in _columns(path, args):
+            rates.add(fs)
+            if len(rates) > 1:
+                raise ValueError(f"{path}: sample rate {fs:g} Hz differs from the other files'")
+            yield path, n, x, v
+
+
+def _rate(args) -> float:
+    for path in args.files:
+        return load_table(path, args.decimal).sample_rate_hz(args.fs)
+    raise ValueError("no file")
 
 
 def _record_json(r) -> dict:
@@ -75,8 +92,9 @@ def run(args) -> int:
         resonances = corrugation_resonances(
             TwinStage(TwinConfig(), preset(args.preset)).resonances.items())
     baseline, verdicts = judge_records(
-        _channels(args.files, args), args.fs, _channels(args.baseline, args),
-        resonances=resonances, segment_length=args.segment, risk_warning=args.risk_warning)
+        _channels(args.files, args), _rate(args), _channels(args.baseline, args),
+        resonances=resonances, segment_length=args.segment, risk_warning=args.risk_warning,
+        min_tone_level_db=args.min_tone_db)
     out = [_record_json(r) for r in verdicts]
     if args.json:
         print(dumps({"baseline_records": baseline.passes, "results": out}, indent=2))

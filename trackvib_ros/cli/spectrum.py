@@ -1,9 +1,13 @@
-"""``trackvib spectrum FILE --fs HZ [--json]``: levels, bands and peaks of a CSV/NPY recording."""
+"""``trackvib spectrum FILE [--fs HZ] [--columns a,b] [--json]``: levels, bands and peaks of
+the acceleration columns of a CSV/NPY recording (time, position, speed and constant
+columns are recognised and left out; a time column gives the sample rate)."""
 from __future__ import annotations
 
 
 from ..core.signal.summary import summarize
-from ..io.arrays import load_columns
+import numpy as np
+
+from ..io.arrays import load_table
 from ..io.jsonio import dumps
 
 
@@ -11,7 +15,10 @@ def add_parser(sub) -> None:
     p = sub.add_parser("spectrum", help="per-channel RMS, levels, 1/3-octave bands and peaks "
                                         "of a CSV or NPY file (one column per channel, m/s^2)")
     p.add_argument("file")
-    p.add_argument("--fs", type=float, required=True, help="sample rate, Hz")
+    p.add_argument("--fs", type=float, help="sample rate, Hz (default: from the time column)")
+    p.add_argument("--columns", help="comma-separated columns to analyse (default: every "
+                                     "acceleration column)")
+    p.add_argument("--decimal", choices=(".", ","), default=".", help="decimal mark of a CSV")
     p.add_argument("--f-low", type=float, default=10.0, help="lowest band mid-frequency, Hz")
     p.add_argument("--f-high", type=float, default=None,
                    help="highest band mid-frequency, Hz (default min(10 kHz, fs/2.5))")
@@ -40,9 +47,11 @@ def to_json(summaries) -> dict:
 
 
 def run(args) -> int:
-    samples, names = load_columns(args.file)
-    summaries = summarize(samples, args.fs, names, args.f_low, args.f_high, args.segment,
-                          args.peaks)
+    table = load_table(args.file, args.decimal)
+    names = table.signals(args.columns.split(",") if args.columns else None)
+    samples = np.vstack([table.column(n) for n in names])
+    summaries = summarize(samples, table.sample_rate_hz(args.fs), names, args.f_low,
+                          args.f_high, args.segment, args.peaks)
     if args.json:
         print(dumps(to_json(summaries), indent=2))
         return 0

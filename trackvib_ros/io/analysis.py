@@ -22,6 +22,7 @@ from .bags import BagError, bag_info
 from .jsonio import to_jsonable, write_json
 from .records import analyze_into
 from .report_html import write_report
+from .vehicles import load_vehicles
 
 UNITS = {"psd": "(m/s^2)^2/Hz", "levels": "dB re 1e-6 m/s^2",
          "stamps": "ns since the epoch of the recording clock", "speed": "m/s"}
@@ -79,12 +80,13 @@ def analyze_bags(bag_paths, config: StationConfig, track: Track | None, topics=N
     """Analyse the bags one after the other; unreadable bags are listed, not raised."""
     stations: dict[str, StationAnalysis] = {}
     run = AnalysisRun(__version__, config, None if track is None else track.name)
+    vehicles = load_vehicles(config.passes.vehicles)
     t0 = time.monotonic()
     for bag in bag_paths:
         try:
             info = bag_info(bag)
             prog = Progress(str(bag), info["messages"], progress)
-            n_blocks = analyze_into(stations, bag, lambda s: StationAnalysis(s, track, config),
+            n_blocks = analyze_into(stations, bag, lambda s: StationAnalysis(s, track, config, vehicles),
                                     topics, channel_map, prog,
                                     config.ingest.imu_block_samples)
             prog.done()

@@ -1,65 +1,264 @@
-"""Acceleration recordings as CSV or NPY files: one column per channel, m/s^2.
+"""Acceleration recordings as CSV or NPY files, with their other columns recognised.
 
-CSV: comma, semicolon, tab or space separated; an optional first row of channel names.
-NPY: a 2-D array (samples, channels) or 1-D (one channel).
+CSV: comma, semicolon, tab or space separated (sniffed from the first data line), an
+optional header row of names (with units in brackets, ``rail_left [m/s^2]``, ``t (s)``),
+a UTF-8 byte-order mark, ``#`` comment lines, and a decimal comma (``decimal=","``, with
+``;`` or tab separators). Read by numpy (``np.loadtxt``) in one pass; a row with another
+number of fields is an error naming its line. NPY: a 2-D real array (samples, channels)
+or 1-D (one channel).
+
+Every column gets a kind (``ColumnKind``): time, position (chainage, distance), speed,
+constant, or acceleration. Recognised by name (whole words: ``time``, ``t``, ``meter``,
+``kilometer``, ``chainage``, ``speed`` ...), by the unit in the header (s, ms, m, km, km/h,
+m/s), and, for columns without a telling name, by being strictly monotonic (an axis, not
+a signal). Only acceleration columns are analysed unless the caller names columns. A time
+column gives the sample rate (and checks a given one).
 """
 from __future__ import annotations
 
 import csv
+import enum
+import io
+import math
+import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..core.errors import InputError
 
+MAX_CSV_BYTES = 512 * 1024 * 1024     # a larger file is refused before reading
 
-def load_columns(path: str | Path) -> tuple[np.ndarray, list[str]]:
-    """(samples of shape (channels, n), channel names) from a CSV or NPY file."""
+
+class ColumnKind(str, enum.Enum):
+    ACCELERATION = "acceleration"
+    TIME = "time"
+    POSITION = "position"
+    SPEED = "speed"
+    CONSTANT = "constant"
+
+
+NAME_WORDS = {
+    ColumnKind.TIME: {"t", "time", "times", "timestamp", "seconds", "sec", "secs", "elapsed"},
+    ColumnKind.POSITION: {"meter", "meters", "metre", "metres", "kilometer", "kilometers",
+                          "kilometre", "kilometres", "km", "chainage", "position", "pos",
+                          "distance", "dist", "mileage", "kp", "location"},
+    ColumnKind.SPEED: {"speed", "velocity", "kmh", "kph", "mph"},
+}
+UNIT_KINDS = {"s": ColumnKind.TIME, "ms": ColumnKind.TIME, "us": ColumnKind.TIME,
+              "m": ColumnKind.POSITION, "km": ColumnKind.POSITION, "mm": ColumnKind.POSITION,
+              "km/h": ColumnKind.SPEED, "kmh": ColumnKind.SPEED, "m/s": ColumnKind.SPEED,
+              "m/s^2": ColumnKind.ACCELERATION, "m/s2": ColumnKind.ACCELERATION,
+              "g": ColumnKind.ACCELERATION}
+TIME_SCALE_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+
+
+@dataclass(frozen=True)
+class Column:
+    name: str
+    kind: ColumnKind
+    unit: str          # from the header, "" when none
+    reason: str        # why it has this kind
+
+
+@dataclass(frozen=True)
+class Table:
+    """The columns of a recording: ``data`` (columns, samples) float64."""
+
+    path: str
+    columns: tuple[Column, ...]
+    data: np.ndarray
+
+    @property
+    def names(self) -> list[str]:
+        return [c.name for c in self.columns]
+
+    def column(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise InputError(f"{self.path}: no column {name!r}; columns: {self.names}")
+        return self.data[self.names.index(name)]
+
+    def of_kind(self, kind: ColumnKind) -> list[str]:
+        return [c.name for c in self.columns if c.kind is kind]
+
+    def signals(self, names: list[str] | None = None) -> list[str]:
+        """The columns to analyse: ``names`` as given (each must exist), else every
+        acceleration column (InputError when there is none)."""
+        if names:
+            for n in names:
+                self.column(n)
+            return list(names)
+        acc = self.of_kind(ColumnKind.ACCELERATION)
+        if not acc:
+            raise InputError(f"{self.path}: no acceleration column ("
+                             + ", ".join(f"{c.name}: {c.kind.value}, {c.reason}"
+                                         for c in self.columns) + "); name them with --columns")
+        return acc
+
+    def sample_rate_hz(self, given: float | None = None) -> float:
+        """The sample rate: from the time column when there is one (checking ``given``
+        within 1 %), else ``given`` (InputError when neither is known)."""
+        times = self.of_kind(ColumnKind.TIME)
+        if not times:
+            if given is None:
+                raise InputError(f"{self.path}: no time column: give the sample rate (--fs)")
+            return given
+        col = next(c for c in self.columns if c.name == times[0])
+        t = self.column(times[0]) * TIME_SCALE_S.get(col.unit, 1.0)
+        dt = np.diff(t)
+        if dt.size == 0 or not np.all(dt > 0):
+            raise InputError(f"{self.path}: time column {col.name!r} does not increase")
+        fs = 1.0 / float(np.median(dt))
+        if given is not None and abs(given / fs - 1) > 0.01:
+            raise InputError(f"{self.path}: --fs {given:g} Hz disagrees with the time column "
+                             f"{col.name!r} ({fs:.6g} Hz)")
+        return given if given is not None else fs
+
+    def speed_m_s(self, name: str | None = None) -> float | None:
+        """The mean of the speed column (``name``, else the recognised one), m/s; None when
+        there is none. Units from the header (km/h when none is given)."""
+        names = [name] if name else self.of_kind(ColumnKind.SPEED)
+        if not names:
+            return None
+        col = next((c for c in self.columns if c.name == names[0]), None)
+        v = float(np.mean(self.column(names[0])))
+        return v if col is not None and col.unit == "m/s" else v / 3.6
+
+
+def _split_unit(name: str) -> tuple[str, str]:
+    m = re.match(r"^(.*?)\s*[\[(]\s*([^\])]+?)\s*[\])]\s*$", name)
+    return (m.group(1).strip(), m.group(2).strip().lower()) if m else (name.strip(), "")
+
+
+def _kind_of(name: str, unit: str, x: np.ndarray) -> tuple[ColumnKind, str]:
+    words = set(re.split(r"[^a-z0-9]+", name.lower())) - {""}
+    if unit in UNIT_KINDS:
+        return UNIT_KINDS[unit], f"unit {unit}"
+    for kind, vocab in NAME_WORDS.items():
+        if words & vocab:
+            return kind, f"name {name!r}"
+    for suffix, kind in (("_s", ColumnKind.TIME), ("_kmh", ColumnKind.SPEED),
+                         ("_km", ColumnKind.POSITION), ("_m", ColumnKind.POSITION)):
+        if name.lower().endswith(suffix):
+            return kind, f"name {name!r}"
+    if x.size > 1 and np.all(x == x[0]):
+        return ColumnKind.CONSTANT, "every value equal"
+    d = np.diff(x)
+    if x.size > 8 and (np.all(d > 0) or np.all(d < 0)):
+        return ColumnKind.POSITION, "strictly monotonic (an axis, not a signal)"
+    return ColumnKind.ACCELERATION, "a signal"
+
+
+def load_table(path: str | Path, decimal: str = ".") -> Table:
+    """A recording's columns with their kinds (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        Missing, empty, oversized or unreadable file; ragged rows (naming the line);
+        non-numeric or non-finite values; a complex or non-2-D array.
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
     if path.suffix.lower() == ".npy":
-        try:
-            data = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as exc:
-            raise InputError(f"{path}: not a readable .npy array ({exc})") from None
-        if data.ndim == 1:
-            data = data[:, None]
-        if data.ndim != 2:
-            raise InputError(f"{path}: expected a 2-D array (samples, channels), got {data.shape}")
+        data = _read_npy(path)
         names = [f"ch{i}" for i in range(data.shape[1])]
+        units = [""] * len(names)
     else:
-        data, names = _read_csv(path)
-    if not np.issubdtype(data.dtype, np.number):
-        raise InputError(f"{path}: numeric data expected, got {data.dtype}")
-    data = data.astype(np.float64, copy=False)
+        data, names, units = _read_csv(path, decimal)
     if data.shape[0] == 0:
         raise InputError(f"{path}: no samples")
-    return np.ascontiguousarray(data.T), names
+    bad = data.size - int(np.count_nonzero(np.isfinite(data)))
+    if bad:
+        raise InputError(f"{path}: {bad} values are NaN or infinite")
+    cols = []
+    for j, (n, u) in enumerate(zip(names, units)):
+        kind, why = _kind_of(n, u, data[:, j])
+        cols.append(Column(n, kind, u, why))
+    return Table(str(path), tuple(cols), np.ascontiguousarray(data.T))
 
 
-def _read_csv(path: Path) -> tuple[np.ndarray, list[str]]:
-    text = path.read_text(encoding="utf-8", errors="replace")
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+def load_columns(path: str | Path) -> tuple[np.ndarray, list[str]]:
+    """(samples (columns, n), names) of every column, whatever its kind."""
+    t = load_table(path)
+    return t.data, t.names
+
+
+def _read_npy(path: Path) -> np.ndarray:
+    try:
+        with open(path, "rb") as fh:
+            version = np.lib.format.read_magic(fh)
+            read = np.lib.format.read_array_header_1_0 if version == (1, 0) else \
+                np.lib.format.read_array_header_2_0
+            shape, _, dtype = read(fh)
+            offset = fh.tell()
+    except (ValueError, OSError, SyntaxError) as exc:
+        raise InputError(f"{path}: not a readable .npy array ({exc})") from None
+    need = math.prod(shape) * dtype.itemsize
+    if dtype.hasobject or need > path.stat().st_size - offset:
+        raise InputError(f"{path}: the header declares {shape} {dtype} ({need} bytes), the file "
+                         f"holds {path.stat().st_size - offset} bytes of data")
+    if np.issubdtype(dtype, np.complexfloating):
+        raise InputError(f"{path}: complex samples ({dtype}): give the real accelerations")
+    if not (np.issubdtype(dtype, np.floating) or np.issubdtype(dtype, np.integer)):
+        raise InputError(f"{path}: numeric data expected, got {dtype}")
+    data = np.load(path, allow_pickle=False)
+    if data.ndim == 1:
+        data = data[:, None]
+    if data.ndim != 2:
+        raise InputError(f"{path}: expected a 2-D array (samples, channels), got {data.shape}")
+    return data.astype(np.float64, copy=False)
+
+
+def _read_csv(path: Path, decimal: str) -> tuple[np.ndarray, list[str], list[str]]:
+    size = path.stat().st_size
+    if size > MAX_CSV_BYTES:
+        raise InputError(f"{path}: {size} bytes, more than the {MAX_CSV_BYTES} a CSV may have")
+    text = path.read_bytes().decode("utf-8-sig", errors="replace")
+    lines = [(k + 1, ln) for k, ln in enumerate(text.splitlines())
+             if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: empty file")
+    probe = lines[1][1] if len(lines) > 1 else lines[0][1]
+    seps = ";\t " if decimal == "," else ",;\t "
     try:
-        dialect = csv.Sniffer().sniff(lines[0], delimiters=",;\t ")
-        delim = dialect.delimiter
+        delim = csv.Sniffer().sniff(probe, delimiters=seps).delimiter
     except csv.Error:
-        delim = ","
-    rows = list(csv.reader(lines, delimiter=delim, skipinitialspace=True))
-    names = None
+        delim = seps[0] if seps[0] in probe else ","
+    first = next(csv.reader([lines[0][1]], delimiter=delim, skipinitialspace=True))
+    header = not all(_is_number(v, decimal) for v in first if v.strip())
+    body = lines[1:] if header else lines
+    if not body:
+        raise InputError(f"{path}: a header and no samples")
+    fields = None
+    for line_no, ln in body:                  # ragged rows: name the first one
+        n = len([v for v in ln.split(delim) if v.strip()]) if delim != " " else len(ln.split())
+        if fields is None:
+            fields = n
+        elif n != fields:
+            raise InputError(f"{path}: line {line_no} has {n} fields, line {body[0][0]} has "
+                             f"{fields}")
+    joined = "\n".join(ln for _, ln in body)
+    if decimal == ",":
+        joined = joined.replace(",", ".")
     try:
-        [float(v) for v in rows[0] if v != ""]
-    except ValueError:
-        names, rows = [v.strip() for v in rows[0]], rows[1:]
-    try:
-        data = np.array([[float(v) for v in r if v != ""] for r in rows], dtype=float)
+        data = np.loadtxt(io.StringIO(joined), delimiter=None if delim == " " else delim,
+                          ndmin=2, dtype=np.float64)
     except ValueError as exc:
-        raise InputError(f"{path}: non-numeric value ({exc})") from None
-    if data.ndim != 2:
-        raise InputError(f"{path}: rows have different numbers of columns")
-    names = names if names and len(names) == data.shape[1] else \
-        [f"ch{i}" for i in range(data.shape[1])]
-    return data, names
+        raise InputError(f"{path}: non-numeric value ({str(exc)[:120]})") from None
+    if header and len(first) == data.shape[1]:
+        pairs = [_split_unit(v) for v in first]
+        names, units = [p[0] or f"ch{i}" for i, p in enumerate(pairs)], [p[1] for p in pairs]
+    else:
+        names, units = [f"ch{i}" for i in range(data.shape[1])], [""] * data.shape[1]
+    return data, names, units
+
+
+def _is_number(v: str, decimal: str) -> bool:
+    try:
+        float(v.replace(",", ".") if decimal == "," else v)
+    except ValueError:
+        return False
+    return True

@@ -28,8 +28,15 @@ class BagError(TrackvibError):
     """A bag that cannot be read or written; the message names the file."""
 
 
+class TopicError(BagError):
+    """A topic filter names topics the bag does not hold (the message lists the bag's)."""
+
+
 def read_messages(path: str | Path, topics: list[str] | None = None) -> Iterator[tuple]:
     """(topic, msgtype, log time ns, raw CDR bytes, connection) in log-time order.
+
+    ``topics``: only these; naming a topic the bag does not hold raises TopicError (an
+    empty selection would otherwise read every topic).
 
     ROS 1 bags (``.bag``) are read too; their messages are converted to CDR. Errors name
     the file and how many messages were read before it (the position in the log).
@@ -43,11 +50,19 @@ def read_messages(path: str | Path, topics: list[str] | None = None) -> Iterator
     try:
         with AnyReader([path], default_typestore=ts) as reader:
             conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            if topics is not None:
+                missing = sorted(set(topics) - {c.topic for c in reader.connections})
+                if missing:
+                    have = sorted({c.topic for c in reader.connections})
+                    raise TopicError(f"{path}: no topic {', '.join(missing)} in the bag; its "
+                                     f"topics: {', '.join(have) or 'none'}")
             for conn, t, raw in reader.messages(connections=conns):
                 if ros1:
                     raw = ts.ros1_to_cdr(raw, conn.msgtype)
                 k, last_t = k + 1, t
                 yield conn.topic, conn.msgtype, t, raw, conn
+    except TopicError:
+        raise
     except Exception as exc:  # noqa: BLE001 - corrupt input may fail anywhere in a reader
         # (MemoryError from a corrupt record length, struct/zstd errors...): fuzzed in
         # test/property; all of it is a BagError naming the file

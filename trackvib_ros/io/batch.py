@@ -25,6 +25,7 @@ from .bags import BagError
 from .jsonio import to_jsonable
 from .records import analyze_into
 from .tracks import load_track
+from .vehicles import load_vehicles
 
 BAG_SUFFIXES = (".mcap", ".db3", ".bag")
 
@@ -139,7 +140,8 @@ def analyze_bag_task(bag: str, dataset: str, config: StationConfig = StationConf
             return {**out, "status": "skipped", **json.loads(done.read_text())}
         stations: dict[str, StationAnalysis] = {}
         tr = load_track(config.twin.track, list(config.twin.overrides)) if with_model else None
-        analyze_into(stations, bag_p, lambda s: StationAnalysis(s, tr, config), None,
+        vehicles = load_vehicles(config.passes.vehicles)
+        analyze_into(stations, bag_p, lambda s: StationAnalysis(s, tr, config, vehicles), None,
                      channel_map, None, config.ingest.imu_block_samples)
         results = [s.result() for s in stations.values()]
         rows = [r for res in results for r in rows_from_station(res, bag, h)]

@@ -64,7 +64,8 @@ def _figures(st: dict) -> list[str]:
                 fig.colorbar(im, ax=ax1, label="dB re 1e-6 m/s$^2$")
             out.append(_png(fig))
             plt.close(fig)
-    reps = st["corrugation_reports"]
+    reps = [r for r in st["corrugation_reports"]
+            if any(b["rms_m_s2"] for b in r["wavelength_bands"])]   # none: speed unknown
     if reps:
         fig, ax = plt.subplots(figsize=(7, 3.2))
         for r in reps:

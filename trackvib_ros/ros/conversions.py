@@ -38,9 +38,11 @@ __all__ = ["block_from_msg", "block_to_msg", "float32_array", "float64_array", "
            "transmissibility_from_msgs", "model_state_to_msg", "resonances_from_msg"]
 
 SPEED_SOURCES = {SpeedSource.UNKNOWN: PassBy.SPEED_SOURCE_UNKNOWN,
-                 SpeedSource.AXLE_SPACING: PassBy.SPEED_SOURCE_AXLE_SPACING,
+                 SpeedSource.AXLE_PATTERN: PassBy.SPEED_SOURCE_AXLE_SPACING,
                  SpeedSource.TOPIC: PassBy.SPEED_SOURCE_TOPIC,
-                 SpeedSource.PARAMETER: PassBy.SPEED_SOURCE_PARAMETER}
+                 SpeedSource.PARAMETER: PassBy.SPEED_SOURCE_PARAMETER,
+                 SpeedSource.TIME_OF_FLIGHT: PassBy.SPEED_SOURCE_TIME_OF_FLIGHT,
+                 SpeedSource.SIGNALS: PassBy.SPEED_SOURCE_SIGNALS}
 MECHANISMS = {Mechanism.UNKNOWN: CorrugationReport.MECHANISM_UNKNOWN,
               Mechanism.FIXED_FREQUENCY: CorrugationReport.MECHANISM_FIXED_FREQUENCY,
               Mechanism.FIXED_WAVELENGTH: CorrugationReport.MECHANISM_FIXED_WAVELENGTH}
@@ -178,9 +180,10 @@ def pass_msgs(res: PassResult) -> tuple[PassBy, list[CorrugationReport], list[Sp
     cp = res.completed
     passby = PassBy(header=header(cp.end_ns), station_id=res.station_id, pass_id=cp.pass_id,
                     start=ns_to_time(cp.start_ns), end=ns_to_time(cp.end_ns),
-                    axle_times=[ns_to_time(t) for t in cp.axle_times_ns],
+                    axle_times=[ns_to_time(t) for t in res.axle_times_ns],
                     speed_m_s=float(res.speed_m_s), speed_std_m_s=float(res.speed_std_m_s),
                     speed_source=SPEED_SOURCES[res.speed_source],
+                    speed_reason=res.speed_reason, vehicle=res.vehicle,
                     bogie_wheelbase_m=float(res.bogie_wheelbase_m),
                     channel_id=res.reference_channel)
     reports = []
@@ -231,7 +234,7 @@ def pass_record_from_msg(msg: PassBy) -> PassRecord:
     source = {v: k for k, v in SPEED_SOURCES.items()}[msg.speed_source]
     return PassRecord(int(msg.pass_id), stamp_to_ns(msg.start), stamp_to_ns(msg.end),
                       msg.speed_m_s, msg.speed_std_m_s, source, len(msg.axle_times),
-                      msg.channel_id)
+                      msg.channel_id, msg.speed_reason, msg.vehicle)
 
 
 def corrugation_record_from_msg(msg: CorrugationReport) -> CorrugationRecord:

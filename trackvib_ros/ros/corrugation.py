@@ -13,7 +13,9 @@ from trackvib_msgs.msg import (AccelerationBlock, Alert as AlertMsg, Corrugation
 from ..core.pipeline.config import PassConfig
 from ..core.pipeline.passes import PassStage
 from .conversions import alert_to_msg, block_from_msg, pass_msgs, resonances_from_msg
-from .params import StageNode
+from ..core.errors import TrackvibError
+from ..io.vehicles import load_vehicles
+from .params import ParameterError, StageNode
 from .qos import events_qos, latched_qos, stream_qos
 
 
@@ -21,7 +23,10 @@ class CorrugationNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__("corrugation", **kwargs)
         self.declare_config(PassConfig)
-        self.stage = PassStage(self.config)
+        err = self.check_config(self.config, {"vehicles"})
+        if err:
+            raise ParameterError(err)
+        self.stage = PassStage(self.config, load_vehicles(self.config.vehicles))
         qos = stream_qos(self.node_config.queue_depth, self.node_config.reliable)
         self.pub_pass = self.create_publisher(PassBy, "passby", events_qos())
         self.pub_report = self.create_publisher(CorrugationReport, "corrugation", events_qos())
@@ -34,8 +39,17 @@ class CorrugationNode(StageNode):
         self.create_subscription(TrackModelState, "model_state",
                                  self.guarded(self.on_model, "model_state"), latched_qos())
 
+    def check_config(self, config, names):
+        if "vehicles" in names:
+            try:
+                load_vehicles(config.vehicles)
+            except (TrackvibError, OSError) as exc:
+                return f"vehicles: {exc}"
+        return None
+
     def on_config(self, config, names):
-        self.stage.reconfigure(config)
+        self.stage.reconfigure(config, load_vehicles(config.vehicles)
+                               if "vehicles" in names else None)
 
     def on_speed(self, msg: Float64) -> None:
         self.stage.set_speed(float(msg.data))

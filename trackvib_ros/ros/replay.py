@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
-from ..io.bags import read_messages
+from ..io.bags import BagError, read_messages
 from .qos import events_qos, latched_qos
 
 
@@ -43,9 +43,23 @@ class BagReplayer:
     def __init__(self, node, bag, options: ReplayOptions = ReplayOptions()):
         self.node = node
         self.options = options
-        exclude = re.compile(options.exclude_regex) if options.exclude_regex else None
-        self.messages = [m for m in read_messages(bag, options.topics)
-                         if not (exclude and exclude.search(m[0]))]
+        try:
+            exclude = re.compile(options.exclude_regex) if options.exclude_regex else None
+        except re.error as exc:
+            raise ValueError(f"--exclude-regex {options.exclude_regex[:60]!r}: {exc}") from None
+        every = list(read_messages(bag, options.topics))
+        self.messages = [m for m in every if not (exclude and exclude.search(m[0]))]
+        if every and not self.messages:
+            raise BagError(f"{bag}: --exclude-regex leaves no topic; the bag's topics: "
+                           f"{', '.join(sorted({m[0] for m in every}))}")
+        if self.messages:
+            span_s = (self.messages[-1][2] - self.messages[0][2]) * 1e-9
+            if not 0 <= options.start_offset_s <= span_s:
+                raise ValueError(f"--start-offset {options.start_offset_s:g} s is outside the "
+                                 f"bag (0 to {span_s:.3f} s)")
+            if options.until_s is not None and not options.start_offset_s < options.until_s:
+                raise ValueError(f"the playback end {options.until_s:g} s is not after the "
+                                 f"start offset {options.start_offset_s:g} s")
         self.publishers = {}
         self.skipped_types: set[str] = set()
         for topic, msgtype, _, _, conn in self.messages:

@@ -48,8 +48,10 @@ def _apply(fault: str, at: int, k: int, b: Block) -> list[Block]:
     return [b]
 
 
-def inject_faults(src: str | Path, dst: str | Path, faults: dict[str, int]) -> int:
-    """Copy ``src`` to ``dst`` with ``faults`` ({fault: block index}); returns blocks written."""
+def inject_faults(src: str | Path, dst: str | Path, faults: dict[str, int],
+                  drop_topics: tuple[str, ...] = ()) -> int:
+    """Copy ``src`` to ``dst`` with ``faults`` ({fault: block index}) and without the
+    ``drop_topics`` (e.g. the speed topic); returns the blocks written."""
     bad = set(faults) - set(FAULTS)
     if bad:
         raise ValueError(f"unknown fault(s) {sorted(bad)}; choose from {FAULTS}")
@@ -58,6 +60,8 @@ def inject_faults(src: str | Path, dst: str | Path, faults: dict[str, int]) -> i
     block_topic = None
     with BagWriter(dst) as w:
         for topic, msgtype, t, raw, conn in read_messages(src):
+            if topic in drop_topics:
+                continue
             w.add_topic(topic, msgtype)
             if msgtype != BLOCK_TYPE or (block_topic not in (None, topic)):
                 w.write(topic, t, raw)

@@ -45,10 +45,12 @@ def setting(default: Any, description: str, unit: str = "", *, min: float | None
 class SpeedSource(str, enum.Enum):
     """Where a pass's train speed comes from (values as in the ``speed_source`` parameter)."""
 
-    AUTO = "auto"                  # parameter if set, else a fresh speed topic, else axles
+    AUTO = "auto"                  # parameter, else the speed topic, else the rail signals
     PARAMETER = "parameter"
     TOPIC = "topic"
-    AXLE_SPACING = "axles"
+    AXLE_PATTERN = "axles"         # the pass's axle pattern against the vehicle table
+    TIME_OF_FLIGHT = "time_of_flight"   # between two rail sensors metres apart
+    SIGNALS = "signals"            # axle pattern and time of flight, agreeing
     UNKNOWN = "unknown"
 
 
@@ -212,14 +214,19 @@ class PassConfig:
     """Pass detection, train speed, passing frequencies and corrugation risk."""
 
     speed_source: str = setting("auto", "Train speed: auto (the speed_m_s parameter if > 0, "
-                                "else the speed topic, else the axle spacing), or only one of "
-                                "axles, topic, parameter.",
-                                choices=tuple(s.value for s in SpeedSource
-                                              if s is not SpeedSource.UNKNOWN))
+                                "else the speed topic, else the rail signals: axle pattern "
+                                "and time of flight), or only one of parameter, topic, "
+                                "signals. No trustworthy value: the speed is unknown.",
+                                choices=("auto", "parameter", "topic", "signals"))
     speed_m_s: float = setting(0.0, "Train speed for every pass (0: not set).", "m/s",
                                min=0.0, max=150.0)
-    bogie_wheelbase_m: float = setting(2.5, "Bogie wheelbase for the axle-spacing speed.", "m",
-                                       min=0.5, max=5.0)
+    vehicles: str = setting("", "Vehicle table for the axle-pattern speed: empty for the "
+                            "shipped table (core.pipeline.speed.VEHICLES), names from it "
+                            "separated by commas, or the path of a YAML table.")
+    speed_agreement: float = setting(0.02, "Largest relative difference between speed "
+                                     "estimates (rail channels, time of flight) that still "
+                                     "counts as agreement; beyond it the speed is unknown.",
+                                     "1", min=0.001, max=0.2)
     threshold_db: float = setting(10.0, "Pass-by: envelope above the ambient level by.", "dB",
                                   min=1.0, max=60.0)
     merge_gap_s: float = setting(2.0, "Quiet gaps shorter than this belong to the same train.",
@@ -240,6 +247,9 @@ class PassConfig:
                                          "counts as coincident.", "1", min=0.001, max=0.5)
     min_peak_snr_db: float = setting(10.0, "Peaks above their local floor by this much enter "
                                      "the frequency-fixing history.", "dB", min=0.0, max=60.0)
+    min_tone_level_db: float = setting(40.0, "A peak counts as a corrugation tone only at or "
+                                       "above this level (and above its local floor).",
+                                       "dB re 1e-6 m/s^2", min=-40.0, max=200.0)
     risk_warning: float = setting(0.5, "Corrugation risk from which a rail is 'corrugated' and "
                                   "a warning is raised.", "1", min=0.0, max=1.0)
     risk_alarm: float = setting(0.75, "Corrugation risk of an alarm.", "1", min=0.0, max=1.0)

@@ -41,6 +41,10 @@ from ..signal.spectra import StreamingWelch, WelchConfig, check_finite, segment_
 
 EN13231_BANDS_M = ((0.010, 0.030), (0.030, 0.100), (0.100, 0.300), (0.300, 1.000))
 TONAL_EXCESS_MID_DB = 8.0
+#: Absolute floor of a tone, dB re 1e-6 m/s^2 (1e-4 m/s^2 RMS, below the self-noise of
+#: trackside accelerometers); the corrugation tones of the Soochow and simulated data
+#: stand 60-90 dB above it.
+MIN_TONE_LEVEL_DB = 40.0
 WEIGHTS = {"tonal_excess": 2.0, "tonality": 1.0, "coincidence": 1.0, "fixing": 1.0}
 
 
@@ -72,9 +76,13 @@ def passing_analysis(psd, resolution_hz: float, speed_m_s: float, *, averages: f
                      wheel_diameter_m: float = 0.84, resonances: dict | None = None,
                      tolerance: float = 0.1, max_peaks: int = 5,
                      polygon_max_hz: float = 100.0) -> PassAnalysis:
-    """Peaks with wavelengths, EN 13231 band RMS and 1/3-octave levels of a pass PSD."""
-    if not (math.isfinite(speed_m_s) and speed_m_s > 0):
-        raise InputError(f"speed must be finite and > 0 m/s, got {speed_m_s}")
+    """Peaks with wavelengths, EN 13231 band RMS and 1/3-octave levels of a pass PSD.
+
+    A speed of NaN means unknown: the peaks, levels and resonance proximity are given in
+    frequency, and every wavelength, polygon order and wavelength-band RMS is NaN.
+    """
+    if not (math.isnan(speed_m_s) or (math.isfinite(speed_m_s) and speed_m_s > 0)):
+        raise InputError(f"speed must be finite and > 0 m/s (or NaN: unknown), got {speed_m_s}")
     psd = np.asarray(psd, dtype=float)
     nyq = (psd.size - 1) * resolution_hz
     f_max_hz = min(f_max_hz or nyq, nyq)
@@ -87,7 +95,8 @@ def passing_analysis(psd, resolution_hz: float, speed_m_s: float, *, averages: f
         f_lo, f_hi = max(speed_m_s / lam_hi, f_min_hz), min(speed_m_s / lam_lo, f_max_hz)
         lo_m.append(lam_lo)
         hi_m.append(lam_hi)
-        rms_b.append(float(band_rms(psd, resolution_hz, f_lo, f_hi)) if f_hi > f_lo else math.nan)
+        rms_b.append(float(band_rms(psd, resolution_hz, f_lo, f_hi)) if f_hi > f_lo
+                     else math.nan)      # (NaN speed: the comparison is False)
     bands = analysis_bands(max(f_min_hz, 10.0), f_max_hz, f_max_hz)
     ms = PsdBandIntegrator(bands, resolution_hz, psd.size).mean_square(psd)
     return PassAnalysis(speed_m_s, peaks, tuple(lo_m), tuple(hi_m), tuple(rms_b),
@@ -204,10 +213,15 @@ def _logistic(x: float, mid: float, width: float) -> float:
 
 def corrugation_risk(analysis: PassAnalysis, baseline: Baseline | None = None,
                      resonances: dict | None = None, fixing: FixingResult | None = None,
-                     corrugation_range_hz: tuple = (50.0, 1500.0)) -> Risk:
-    """Graded, explainable corrugation risk of one pass (see module docstring)."""
+                     corrugation_range_hz: tuple = (50.0, 1500.0),
+                     min_tone_level_db: float = MIN_TONE_LEVEL_DB) -> Risk:
+    """Graded, explainable corrugation risk of one pass (see module docstring). A peak
+    counts as a tone only at or above ``min_tone_level_db`` (dB re 1e-6 m/s^2) as well as
+    above its local floor: a tone of 1e-10 m/s^2 in a column that holds no acceleration
+    is no corrugation."""
     lo, hi = corrugation_range_hz
-    cands = [p for p in analysis.peaks if lo <= p.frequency_hz <= hi]
+    cands = [p for p in analysis.peaks
+             if lo <= p.frequency_hz <= hi and p.level_db >= min_tone_level_db]
     top = max(cands, key=lambda p: p.snr_db, default=None)
     terms = {}
     band_hz = top.frequency_hz if top else math.nan
@@ -261,7 +275,8 @@ class RecordVerdict:
 
 def judge_records(records, sample_rate_hz: float, baseline_records=(), *,
                   resonances: dict | None = None, segment_length: int | None = None,
-                  risk_warning: float = 0.5) -> tuple[Baseline, list[RecordVerdict]]:
+                  risk_warning: float = 0.5, min_tone_level_db: float = MIN_TONE_LEVEL_DB
+                  ) -> tuple[Baseline, list[RecordVerdict]]:
     """Corrugation verdicts of whole recordings.
 
     ``records`` and ``baseline_records`` hold (file, channel, samples m/s^2, speed m/s);
@@ -275,6 +290,7 @@ def judge_records(records, sample_rate_hz: float, baseline_records=(), *,
     out = []
     for file, channel, x, v in records:
         a = analyse_record(x, sample_rate_hz, v, segment_length, resonances)
-        risk = corrugation_risk(a, baseline if baseline.passes else None, resonances)
+        risk = corrugation_risk(a, baseline if baseline.passes else None, resonances,
+                                min_tone_level_db=min_tone_level_db)
         out.append(RecordVerdict(str(file), channel, v, a, risk, risk.value >= risk_warning))
     return baseline, out

@@ -12,8 +12,12 @@ wire) for the twin's refit. Observations for corrugation_risk and resonance cond
 active or not, let the alert stage raise and clear them.
 
 Train speed (``speed_source``): ``auto`` takes the ``speed_m_s`` parameter if set, else
-the latest speed topic value, else the axle spacing of the pass; an explicit source that
-has no value leaves the speed unknown (no wavelength analysis), never a silent fallback.
+the latest speed topic value, else the rail signals (core.pipeline.speed: the axle pattern
+against the vehicle table, and the time of flight between rail sensors metres apart,
+which must agree); an explicit source that has no value leaves the speed unknown, never a
+silent fallback. With the speed unknown the pass is still analysed in frequency (peaks,
+bands, resonance proximity, risk, transmissibility), without wavelengths, and a
+corrugation_risk observation of condition "speed" (INFO) says why.
 """
 from __future__ import annotations
 
@@ -32,6 +36,7 @@ from .corrugation import (Baseline, FixingResult, PassAnalysis, Risk, corrugatio
                           frequency_fixing, passing_analysis)
 from .pass_stream import CompletedPass, PassStream
 from .passby import PassbyConfig
+from .speed import SpeedEstimate, SpeedSettings, VehicleType, estimate_speed, select_vehicles
 
 
 @dataclass
@@ -70,11 +75,20 @@ class PassResult:
     speed_m_s: float                     # NaN: unknown
     speed_std_m_s: float
     speed_source: SpeedSource
-    bogie_wheelbase_m: float
+    speed_reason: str                    # how the speed was found, or why it is unknown
+    vehicle: str = ""                    # the matched vehicle of the axle pattern
+    axle_times_ns: tuple[int, ...] = ()  # the matched axles (else the detection's)
     channels: list[ChannelResult] = field(default_factory=list)
     transmissibility: list[PassTransmissibility] = field(default_factory=list)
     observations: list[Observation] = field(default_factory=list)
+    vehicles: tuple = ()                 # the table the pattern was matched against
     baseline_learning: bool = False
+
+    @property
+    def bogie_wheelbase_m(self) -> float:
+        """The matched vehicle's first bogie wheelbase, m (NaN: no pattern matched)."""
+        veh = next((v for v in self.vehicles if v.name == self.vehicle), None)
+        return veh.axle_positions_m[1] if veh else math.nan
 
 
 def corrugation_resonances(table) -> dict[str, float]:
@@ -84,8 +98,10 @@ def corrugation_resonances(table) -> dict[str, float]:
 
 
 class PassStage:
-    def __init__(self, config: PassConfig = PassConfig()) -> None:
+    def __init__(self, config: PassConfig = PassConfig(),
+                 vehicles: tuple[VehicleType, ...] | None = None) -> None:
         self.config = config
+        self.vehicles = vehicles if vehicles is not None else select_vehicles(config.vehicles)
         self.streams: dict[str, PassStream] = {}
         self.known: dict[str, dict[str, Channel]] = {}     # station: {id: channel}
         self.baselines: dict[str, Baseline] = {}
@@ -96,12 +112,15 @@ class PassStage:
 
     def _passby_config(self) -> PassbyConfig:
         c = self.config
-        return PassbyConfig(threshold_db=c.threshold_db, merge_gap_s=c.merge_gap_s,
-                            bogie_wheelbase_m=c.bogie_wheelbase_m)
+        return PassbyConfig(threshold_db=c.threshold_db, merge_gap_s=c.merge_gap_s)
 
-    def reconfigure(self, config: PassConfig) -> None:
-        """New settings; detection state, baselines and fixing history are kept."""
+    def reconfigure(self, config: PassConfig,
+                    vehicles: tuple[VehicleType, ...] | None = None) -> None:
+        """New settings (and vehicle table); detection state, baselines and fixing history
+        are kept."""
         self.config = config
+        if vehicles is not None:
+            self.vehicles = vehicles
         for s in self.streams.values():
             s.config = self._passby_config()
         for key, hist in list(self.history.items()):
@@ -136,30 +155,47 @@ class PassStage:
         return [self.analyse(st, cp, tuple(known[i] for i in cp.channel_ids))
                 for cp in self.streams[st].feed(block, reference=rails[0])]
 
-    def _speed(self, cp: CompletedPass) -> tuple[float, float, SpeedSource]:
+    def _speed(self, cp: CompletedPass, chans: list[Channel], rails: list[int]
+               ) -> SpeedEstimate:
         c, src = self.config, SpeedSource(self.config.speed_source)
-        if src in (SpeedSource.AUTO, SpeedSource.PARAMETER) and c.speed_m_s > 0:
-            return c.speed_m_s, math.nan, SpeedSource.PARAMETER
-        if src in (SpeedSource.AUTO, SpeedSource.TOPIC) and math.isfinite(self.topic_speed_m_s):
-            return self.topic_speed_m_s, math.nan, SpeedSource.TOPIC
-        if src in (SpeedSource.AUTO, SpeedSource.AXLE_SPACING) and \
-                math.isfinite(cp.speed_m_s) and cp.speed_m_s > 0:
-            return cp.speed_m_s, cp.speed_std_m_s, SpeedSource.AXLE_SPACING
-        return math.nan, math.nan, SpeedSource.UNKNOWN
+        auto = src is SpeedSource.AUTO
+        if (auto or src is SpeedSource.PARAMETER) and c.speed_m_s > 0:
+            return SpeedEstimate(c.speed_m_s, math.nan, SpeedSource.PARAMETER,
+                                 "the speed_m_s parameter")
+        if (auto or src is SpeedSource.TOPIC) and math.isfinite(self.topic_speed_m_s):
+            return SpeedEstimate(self.topic_speed_m_s, math.nan, SpeedSource.TOPIC,
+                                 "the latest speed topic value")
+        if auto or src is SpeedSource.SIGNALS:
+            return estimate_speed(cp.samples, cp.sample_rate_hz, rails,
+                                  [ch.position_m for ch in chans], self.vehicles,
+                                  SpeedSettings(agreement=c.speed_agreement))
+        return SpeedEstimate(math.nan, math.nan, SpeedSource.UNKNOWN,
+                             f"speed_source is {src.value} and it has no value")
 
     def analyse(self, station: str, cp: CompletedPass, channels: tuple[Channel, ...]
                 ) -> PassResult:
         cfg = self.config
-        v, v_std, source = self._speed(cp)
-        self.passes += 1
-        learning = self.passes <= cfg.baseline_passes
         by_id = {c.id: c for c in channels}
         chans = [by_id[i] for i in cp.channel_ids]
         rails = [k for k, c in enumerate(chans) if c.location.is_rail]
-        res = PassResult(station, cp, chans[rails[0]].id, v, v_std, source,
-                         cfg.bogie_wheelbase_m, baseline_learning=learning)
-        if source is SpeedSource.UNKNOWN:
-            return res
+        sp = self._speed(cp, chans, rails)
+        self.passes += 1
+        learning = self.passes <= cfg.baseline_passes
+        axles = tuple(cp.start_ns + round(t * 1e9) for t in sp.axle_times_s) \
+            if sp.axle_times_s else cp.axle_times_ns
+        res = PassResult(station, cp, chans[rails[0]].id, sp.speed_m_s, sp.speed_std_m_s,
+                         sp.source, sp.reason, sp.vehicle, axles, vehicles=self.vehicles,
+                         baseline_learning=learning)
+        if not sp.known:
+            res.observations.append(Observation(Alert(
+                AlertKind.CORRUGATION_RISK, Severity.INFO, station, cp.end_ns,
+                f"speed unknown ({sp.reason}): pass {cp.pass_id} judged in frequency only, "
+                "no wavelengths", condition="speed", pass_id=cp.pass_id), True))
+        else:
+            res.observations.append(Observation(Alert(
+                AlertKind.CORRUGATION_RISK, Severity.OK, station, cp.end_ns,
+                f"speed {sp.speed_m_s * 3.6:.1f} km/h ({sp.source.value})", condition="speed",
+                pass_id=cp.pass_id, speed_m_s=sp.speed_m_s), False))
         seg = segment_length_for(cp.samples.shape[1], max_length=cfg.pass_segment_length,
                                  min_segments=7)
         wcfg = WelchConfig(sample_rate_hz=cp.sample_rate_hz, segment_length=seg)
@@ -193,10 +229,11 @@ class PassStage:
         hist = self.history.setdefault(cid, deque(maxlen=cfg.fixing_history))
         top = max((p for p in a.peaks if p.snr_db >= cfg.min_peak_snr_db),
                   key=lambda p: p.snr_db, default=None)
-        if top:
+        if top and math.isfinite(v):
             hist.append((v, top.frequency_hz))
         fixing = frequency_fixing([h[0] for h in hist], [h[1] for h in hist])
-        risk = corrugation_risk(a, base if base.passes else None, self.resonances, fixing)
+        risk = corrugation_risk(a, base if base.passes else None, self.resonances, fixing,
+                                min_tone_level_db=cfg.min_tone_level_db)
         if res.baseline_learning:
             base.learn(a.third_octave_mid_hz, a.third_octave_db)
         ch = ChannelResult(cid, a, risk, fixing, risk.value >= cfg.risk_warning)
@@ -208,9 +245,7 @@ class PassStage:
         cfg, cp, v, risk = self.config, res.completed, res.speed_m_s, ch.risk
         terms = ", ".join(f"{k} {val:.2f}" for k, val in risk.terms.items())
         sev = Severity.ALARM if risk.value >= cfg.risk_alarm else Severity.WARNING
-        where = (f": {top.wavelength_m * 1e3:.0f} mm at {top.frequency_hz:.0f} Hz"
-                 f"{' near ' + top.nearest_resonance if top.nearest_resonance else ''}"
-                 f", {v * 3.6:.0f} km/h") if top else ""
+        where = f": {_peak_text(top)}, {_speed_text(v)}" if top else ""
         nan = math.nan
         risk_alert = Alert(
             AlertKind.CORRUGATION_RISK, sev, ch.channel, cp.end_ns,
@@ -223,9 +258,10 @@ class PassStage:
         hit = bool(top and top.nearest_resonance)
         if hit:
             off = abs(top.frequency_hz / top.nearest_resonance_hz - 1)
-            reason = (f"passing frequency {top.frequency_hz:.0f} Hz ({top.wavelength_m * 1e3:.0f}"
-                      f" mm at {v * 3.6:.0f} km/h) within {off:.0%} of {top.nearest_resonance}"
-                      f" at {top.nearest_resonance_hz:.0f} Hz")
+            lam = f"{top.wavelength_m * 1e3:.0f} mm at {v * 3.6:.0f} km/h" if math.isfinite(v) \
+                else "wavelength unknown: speed unknown"
+            reason = (f"passing frequency {top.frequency_hz:.0f} Hz ({lam}) within {off:.0%} "
+                      f"of {top.nearest_resonance} at {top.nearest_resonance_hz:.0f} Hz")
             res_alert = Alert(AlertKind.RESONANCE, Severity.WARNING, ch.channel, cp.end_ns,
                               reason, condition="passing_frequency", pass_id=cp.pass_id,
                               frequency_hz=top.frequency_hz, wavelength_m=top.wavelength_m,
@@ -238,6 +274,17 @@ class PassStage:
                               condition="passing_frequency", pass_id=cp.pass_id, speed_m_s=v,
                               unit="Hz")
         return [Observation(risk_alert, ch.corrugated), Observation(res_alert, hit)]
+
+
+def _speed_text(v: float) -> str:
+    return f"{v * 3.6:.0f} km/h" if math.isfinite(v) else "speed unknown"
+
+
+def _peak_text(p) -> str:
+    """'16 mm at 1013 Hz near pinned_pinned' (no wavelength when the speed is unknown)."""
+    text = f"{p.wavelength_m * 1e3:.0f} mm at {p.frequency_hz:.0f} Hz" \
+        if math.isfinite(p.wavelength_m) else f"{p.frequency_hz:.0f} Hz (no wavelength)"
+    return text + (f" near {p.nearest_resonance}" if p.nearest_resonance else "")
 
 
 def _offset(channel: Channel) -> float:
@@ -253,11 +300,7 @@ def verdict(res: PassResult, ch: ChannelResult) -> str:
         return "baseline learning"
     top = ch.analysis.peaks[0] if ch.analysis.peaks else None
     text = "corrugated" if ch.corrugated else "normal"
-    if top:
-        text += f": {top.wavelength_m * 1e3:.0f} mm at {top.frequency_hz:.0f} Hz"
-        if top.nearest_resonance:
-            text += f" near {top.nearest_resonance}"
-    return text
+    return text + f": {_peak_text(top)}" if top else text
 
 
 __all__ = ["ChannelResult", "PassResult", "PassStage", "PassTransmissibility",

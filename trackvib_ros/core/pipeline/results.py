@@ -31,6 +31,8 @@ class PassRecord:
     speed_source: SpeedSource
     axles: int
     reference_channel: str
+    speed_reason: str = ""
+    vehicle: str = ""
 
     @property
     def speed_km_h(self) -> float:
@@ -129,7 +131,8 @@ class StationResult:
 def pass_record(res: PassResult) -> PassRecord:
     cp = res.completed
     return PassRecord(cp.pass_id, cp.start_ns, cp.end_ns, res.speed_m_s, res.speed_std_m_s,
-                      res.speed_source, len(cp.axle_times_ns), res.reference_channel)
+                      res.speed_source, len(res.axle_times_ns), res.reference_channel,
+                      res.speed_reason, res.vehicle)
 
 
 def corrugation_records(res: PassResult) -> list[CorrugationRecord]:

@@ -32,6 +32,7 @@ from .ingest import IngestStage
 from .passes import PassResult, PassStage
 from .results import (BandFrame, SegmentResult, StationResult, corrugation_records,
                       pass_record)
+from .speed import VehicleType
 from .spectral import FilterBankCheck, SpectralEstimate, SpectralStage
 from .twin import ModelState, TwinResult, TwinStage
 
@@ -46,6 +47,7 @@ class StationPipeline:
     station_id: str
     config: StationConfig
     track: Track | None
+    vehicles: tuple[VehicleType, ...] | None = None     # None: config.passes.vehicles
     ingest: IngestStage = field(init=False)
     spectral: SpectralStage = field(init=False)
     passes: PassStage = field(init=False)
@@ -57,7 +59,7 @@ class StationPipeline:
         c = self.config
         self.ingest = IngestStage(c.ingest, self.station_id)
         self.spectral = SpectralStage(c.spectral)
-        self.passes = PassStage(c.passes)
+        self.passes = PassStage(c.passes, self.vehicles)
         self.twin = TwinStage(c.twin, self.track, self.station_id) if self.track else None
         self.alerts = AlertStage(c.alerts)
         if self.twin:
@@ -201,8 +203,9 @@ class StationAnalysis:
     """Offline analysis of one station: a StationPipeline and its StationCollector."""
 
     def __init__(self, station: str, track: Track | None,
-                 config: StationConfig = StationConfig()) -> None:
-        self.pipeline = StationPipeline(station, config, track)
+                 config: StationConfig = StationConfig(),
+                 vehicles: tuple[VehicleType, ...] | None = None) -> None:
+        self.pipeline = StationPipeline(station, config, track, vehicles)
         self.collector = StationCollector(station)
         self.collector.add(self.pipeline.initial_events())
 
