@@ -73,9 +73,31 @@ def run(args) -> int:
     print(f"analysed {len(result.bags)} bag(s), {len(result.stations)} station(s), "
           f"{n_pass} passes in {result.wall_time_s:.2f} s: {out / 'results.json'}, "
           f"{out / 'report.html'}")
+    for st in result.stations:
+        print(f"  station {st.station}: {skipped_text(st)}")
     for e in result.errors:
         print(f"  could not read {e.file}: {e.error}", file=sys.stderr)
     return 2 if result.errors else 0
+
+
+def skipped_text(st) -> str:
+    """What the analysis of a station left out, and why (or that it left nothing out)."""
+    c, parts = st.ingest_counters, []
+    if c.get("rejected_malformed"):
+        parts.append(f"{c['rejected_malformed']} malformed or undecodable block(s) skipped")
+    faults = {k: v for k, v in c.items() if k not in ("blocks_in", "blocks_out",
+                                                      "rejected_malformed")}
+    if faults:
+        parts.append("sensor faults " + ", ".join(f"{k} {v}" for k, v in sorted(faults.items())))
+    if st.errors.get("speed"):
+        parts.append(f"{st.errors['speed']} speed value refused (not finite and positive)")
+    others = {k: v for k, v in st.errors.items() if k != "speed"}
+    if others:
+        parts.append("messages skipped by stage " + ", ".join(f"{k} {v}"
+                                                             for k, v in others.items()))
+    n_in, n_out = c.get("blocks_in", st.blocks), c.get("blocks_out", st.blocks)
+    head = f"{n_out} of {n_in} blocks analysed, {len(st.passes)} passes"
+    return head + ("; " + "; ".join(parts) if parts else "; nothing skipped")
 
 
 def _run_batch(args, out: Path, cmap, config) -> int:

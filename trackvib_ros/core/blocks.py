@@ -12,6 +12,10 @@ import numpy as np
 
 from .errors import InputError
 
+#: The highest sample rate a block may declare (no accelerometer DAQ samples faster; a
+#: larger value is a corrupt message, not a signal).
+MAX_SAMPLE_RATE_HZ = 10e6
+
 
 class Location(enum.IntEnum):
     """Mounting location; values equal trackvib_msgs/ChannelInfo LOCATION_* constants."""
@@ -92,8 +96,10 @@ class Block:
             raise InputError(
                 f"samples must have shape (channels={len(self.channels)}, n), "
                 f"got {self.samples.shape}")
-        if not (math.isfinite(self.sample_rate_hz) and self.sample_rate_hz > 0):
-            raise InputError(f"sample_rate_hz must be finite and > 0, got {self.sample_rate_hz}")
+        if not (math.isfinite(self.sample_rate_hz) and
+                0 < self.sample_rate_hz <= MAX_SAMPLE_RATE_HZ):
+            raise InputError(f"sample_rate_hz must be in (0, {MAX_SAMPLE_RATE_HZ:g}] Hz, got "
+                             f"{self.sample_rate_hz:g}")
 
     @property
     def samples_per_channel(self) -> int:

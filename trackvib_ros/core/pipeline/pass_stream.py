@@ -7,7 +7,9 @@ blocks). Every ``check_every_s`` of new data the envelope is searched for passes
 before the newest data, and is emitted once, with the samples of every channel over it.
 A gap in the stream (a stamp that does not continue the previous block), a rate change or
 a new reference channel restarts the buffer: no pass is ever stitched across missing
-data. A channel that ingest drops for a while (NaN, flat, clipped) does not: the pass is
+data. Before the restart, the passes that had ended before the gap are given (they
+could not yet wait ``merge_gap_s`` for more of their train); one running at the gap is
+cut and not given. A channel that ingest drops for a while (NaN, flat, clipped) does not: the pass is
 then given with the channels present over all of it. Old blocks are dropped whole, and
 only the blocks under a completed pass are joined, so the cost per block stays flat
 however long the buffer (sample indices below count from the last restart).
@@ -21,6 +23,9 @@ import numpy as np
 
 from ..blocks import Block
 from .passby import PassBy, PassbyConfig, passes_in_envelope
+
+
+FINAL_MARGIN_S = 0.25     # quiet before a gap that ends a pass (> the 0.1 s boundary smoothing)
 
 
 @dataclass(frozen=True)
@@ -74,9 +79,11 @@ class PassStream:
         continues = (self._expected_ns is not None and ids[ref] == self._ref_id and
                      block.sample_rate_hz == self._fs and
                      abs(block.stamp_ns - self._expected_ns) * 1e-9 <= self.stamp_tolerance_s)
+        flushed: list[CompletedPass] = []
         if not continues:
             if self._expected_ns is not None:
                 self.restarts += 1
+                flushed = self._check(final=True)     # passes that ended before the gap
             self._reset(block)
             self._ref_id = ids[ref]
         self._expected_ns = block.end_stamp_ns
@@ -85,11 +92,11 @@ class PassStream:
         self._append_envelope(block.samples[ref].astype(np.float64))
         self._since_check += block.samples_per_channel
         if self._since_check < self.check_every_s * self._fs:
-            return []
+            return flushed
         self._since_check = 0
         out = self._check()
         self._trim()
-        return out
+        return flushed + out
 
     def _append_envelope(self, ref: np.ndarray) -> None:
         n = self.window_samples
@@ -100,16 +107,20 @@ class PassStream:
             self._env.extend(np.sqrt(np.mean((w - w.mean(axis=1, keepdims=True)) ** 2, axis=1)))
         self._carry = y[k * n:]
 
-    def _check(self) -> list[CompletedPass]:
+    def _check(self, final: bool = False) -> list[CompletedPass]:
+        """Completed passes in the buffer. ``final``: the data stops here (a gap follows),
+        so a pass that ended before the last FINAL_MARGIN_S of data is complete even without
+        ``merge_gap_s`` of quiet after it; one still running at the gap is cut, not given."""
         if len(self._env) < 10:
             return []
         env = np.fromiter(self._env, float, len(self._env))
         dt = self.window_samples / self._fs
+        wait = FINAL_MARGIN_S if final else self.config.merge_gap_s
         out = []
         for p in passes_in_envelope(env, dt, self.config):
             first = self._env_first + int(round(p.start_s / dt))
             last = self._env_first + int(round(p.end_s / dt))
-            if p.end_s > env.size * dt - self.config.merge_gap_s or first <= self._emitted_until \
+            if p.end_s > env.size * dt - wait or first <= self._emitted_until \
                     or p.start_s <= 0:
                 continue   # still running, already emitted, or cut by the buffer start
             out.append(self._complete(p, self._env_first * dt))
