@@ -34,7 +34,7 @@ def _bags(root: Path, n: int) -> list[Path]:
 
 
 def run(quick: bool) -> list[Row]:
-    from trackvib_ros.io.cluster import run_batch
+    from trackvib_ros.io.cluster import LOCAL_CLUSTER, run_batch
 
     n = 8 if quick else 24
     tmp = Path(tempfile.mkdtemp())
@@ -46,8 +46,7 @@ def run(quick: bool) -> list[Row]:
         rows = []
         from dask.distributed import Client, LocalCluster
         for w in (1, 2):
-            with LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                              dashboard_address=None, silence_logs=40) as cluster, \
+            with LocalCluster(**LOCAL_CLUSTER, n_workers=w) as cluster, \
                     Client(cluster) as client:
                 run_batch(bags[:w], tmp / f"warm{w}", client=client)      # imports, caches
                 t0 = time.perf_counter()

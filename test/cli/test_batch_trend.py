@@ -107,3 +107,25 @@ def test_trend_detects_the_hardening_pad_only(bags, tmp_path, capsys):
     assert (tmp_path / "t.png").stat().st_size > 10_000
     assert main(["trend", str(ds), "--site", "south"]) == 0
     assert math.isfinite(rep["south"]["level_pinned_pinned_db_re_1e-6_m_s2"]["last"])
+
+
+def test_station_ids_stay_inside_the_dataset_and_dask_listens_on_loopback(tmp_path):
+    import subprocess
+
+    bag = tmp_path / "evil"
+    make_bag(bag, "../../../../elsewhere", 0, 40.73e6, seed=7)
+    seen = []
+
+    def sockets(result, client):
+        out = subprocess.run(["ss", "-ltnp"], capture_output=True, text=True).stdout
+        seen.extend(line.split()[3] for line in out.splitlines()
+                    if f"pid={os.getpid()}," in line)
+
+    res = run_batch([bag], tmp_path / "ds", workers=1, on_result=sockets).bags
+    assert [r["status"] for r in res] == ["analysed"], res
+    files = list((tmp_path / "ds").rglob("*.parquet"))
+    assert files and all((tmp_path / "ds") in f.parents for f in files)
+    assert not list(tmp_path.parent.rglob("elsewhere*"))
+    site = {f.parent.parent.name for f in files}
+    assert len(site) == 1 and ".." not in site.pop()
+    assert seen and all(a.startswith("127.0.0.1:") and not a.endswith(":8787") for a in seen)

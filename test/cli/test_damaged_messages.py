@@ -71,3 +71,22 @@ def test_one_bad_message_costs_only_itself(tmp_path, capsys, kind):
         else:
             assert counters["rejected_malformed"] == 1, counters
             assert "1 malformed or undecodable block(s) skipped" in text.out
+
+
+def test_a_channel_id_that_matplotlib_would_read_as_maths(tmp_path, capsys):
+    """A channel id like $\\foo$ from a bag is shown as text; the report is written."""
+    ts = typestore()
+    bag = tmp_path / "maths"
+    with BagWriter(bag) as w:
+        for topic, msgtype, t, raw, _ in read_messages(BAG):
+            w.add_topic(topic, msgtype)
+            if msgtype == BLOCK_TYPE:
+                m = ts.deserialize_cdr(raw, msgtype)
+                m.channels[0].id = "$\\foo$ <b>"
+                raw = bytes(ts.serialize_cdr(m, msgtype))
+            w.write(topic, t, raw)
+    out = tmp_path / "out"
+    assert main(["analyze", str(bag), "--out", str(out), "--no-progress"]) == 0
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64") >= 3              # the figures are there
+    assert "&lt;b&gt;" in html and "$\\foo$ <b>" not in html     # and the id is escaped

@@ -63,7 +63,11 @@ def test_a_raising_message_is_counted_and_the_node_goes_on(tmp_path):
                      pub_obs.get_subscription_count() >= 1, 10)
         # spectral: a 10 Hz block leaves no 1/3-octave band below fs/2.5 (ConfigError)
         pub_blocks.publish(block_to_msg(block(10.0, 0, n=20)))
-        # corrugation: a NaN speed is refused by the pass stage (InputError)
+        # spectral and corrugation: a block whose samples do not fill its channels
+        bad = block_to_msg(block(1000.0, 0))
+        bad.samples_per_channel = 999
+        pub_blocks.publish(bad)
+        # corrugation: a NaN speed is refused and raised as a sensor fault
         pub_speed.publish(Float64(data=math.nan))
         # twin: a transmissibility pair whose spectrum has no segment length (ConfigError)
         for q in (Spectrum.QUANTITY_TRANSMISSIBILITY, Spectrum.QUANTITY_COHERENCE):
@@ -72,8 +76,8 @@ def test_a_raising_message_is_counted_and_the_node_goes_on(tmp_path):
                                     quantity=q, sample_rate_hz=1000.0, segment_length=0))
         # alerts: an observation of a kind nobody knows (InputError in the conversion)
         pub_obs.publish(AlertMsg(header=header(10**18), kind="no_such_kind", severity=2))
-        assert g.spin_until(lambda: spectral.errors.get("block") == 1 and
-                            corrugation.errors.get("speed") == 1 and
+        assert g.spin_until(lambda: spectral.errors.get("block") == 2 and
+                            corrugation.errors.get("block") == 1 and
                             twin.errors.get("pass_transmissibility") == 1 and
                             alerts.errors.get("observation") == 1, 15), \
             (spectral.errors, corrugation.errors, twin.errors, alerts.errors)
@@ -83,9 +87,11 @@ def test_a_raising_message_is_counted_and_the_node_goes_on(tmp_path):
         pub_speed.publish(Float64(data=16.7))
         pub_obs.publish(AlertMsg(header=header(10**18 + 1), kind="sensor_fault", severity=2,
                                  source="rail", condition="nan", reason="nan: test"))
-        assert g.spin_until(lambda: len(bands) > 0 and raised and
+        assert g.spin_until(lambda: len(bands) > 0 and len(raised) >= 2 and
                             corrugation.stage.topic_speed_m_s == 16.7, 15)
-        assert raised[-1].kind == "sensor_fault"
+        conditions = {(a.kind, a.condition, a.source) for a in raised if a.severity}
+        assert {("sensor_fault", "bad_speed", "speed"), ("sensor_fault", "nan", "rail")} <= \
+            conditions
     finally:
         g.close()
 

@@ -81,7 +81,15 @@ def _record_json(r) -> dict:
 
 
 def run(args) -> int:
+    from ..core.validate import require_number
     from ..io.jsonio import dumps
+
+    if args.fs is not None:
+        require_number("--fs", args.fs, 0, 10e6, "Hz", open_low=True)
+    if args.speed_kmh is not None:
+        require_number("--speed-kmh", args.speed_kmh, 0, 540, "km/h", open_low=True)
+    if args.segment is not None:
+        require_number("--segment", args.segment, 16, 1 << 24, "samples", integer=True)
 
     resonances = None
     if args.preset:

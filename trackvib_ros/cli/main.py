@@ -2,15 +2,20 @@
 
 Each verb lives in its own module exposing ``add_parser(subparsers)``, which registers
 the verb and sets ``func`` (taking the parsed arguments, returning an exit code).
-Exit codes: 0 ok, 1 the analysis ran but found a problem, 2 bad input or usage.
+Exit codes: 0 ok, 1 the analysis ran but found a problem, 2 bad input or usage, 70 an
+internal error (a bug: reported in one line, never a traceback).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import sys
+import traceback
+from pathlib import Path
 
 from .. import __version__
+
+EXIT_INTERNAL = 70      # EX_SOFTWARE (sysexits.h)
 
 # verb modules, imported lazily so that `trackvib spectrum` never loads rclpy
 VERBS = {
@@ -50,10 +55,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (ValueError, OSError) as exc:  # typed core errors are ValueErrors
-        print(f"trackvib {args.verb}: error: {exc}", file=sys.stderr)
+        print(f"trackvib {args.verb}: error: {str(exc)[:2000]}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
+    except MemoryError:
+        print(f"trackvib {args.verb}: error: out of memory (an input larger than this machine "
+              "can hold?)", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: never a traceback
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        print(f"trackvib {args.verb}: internal error: {type(exc).__name__}: "
+              f"{str(exc)[:300]} (at {Path(where.filename).name}:{where.lineno}). This is a "
+              "bug in trackvib: please report it with the command line.", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

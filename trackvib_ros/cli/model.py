@@ -38,6 +38,12 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from ..core.validate import require_number, require_order
+
+    require_number("--fmax", args.fmax, 0, 20000, "Hz", open_low=True)
+    require_number("--fmin", args.fmin, 0, 20000, "Hz", open_low=True)
+    require_order("--fmin", args.fmin, "--fmax", args.fmax)
+    require_number("--points", args.points, 2, 100000, integer=True)
     track = load_track(args.track or args.preset, args.set)
     if args.what == "show":
         print(dump_track(track), end="")

@@ -26,8 +26,16 @@ def run(args) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from ..core.validate import require_number
+    from ..ros.names import check_topic
     from ..ros.recorder import Recorder
 
+    for t in args.topics or []:
+        check_topic(t, "--topics")
+    require_number("--chunk-flush", args.chunk_flush, 0, 3600, "s")
+    require_number("--discovery-period", args.discovery_period, 0, 3600, "s", open_low=True)
+    require_number("--max-bag-size", args.max_bag_size, 0, None, "bytes", integer=True)
+    require_number("--max-bag-duration", args.max_bag_duration, 0, None, "s")
     rclpy.init(args=[sys.argv[0]])
     node = rec = None
     try:
@@ -44,6 +52,8 @@ def run(args) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except OSError as exc:              # a flush that failed (disk full)
+        if rec is None:                 # the bag could not even be created
+            raise
         rec.failed = rec.failed or exc
     finally:
         if rec is not None:

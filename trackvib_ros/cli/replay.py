@@ -34,14 +34,19 @@ def run(args) -> int:
 
     from ..ros.replay import BagReplayer, ReplayOptions
 
-    if not args.rate > 0:
-        raise ValueError(f"--rate must be > 0, got {args.rate}")
+    from ..core.validate import require_number
+    from ..ros.names import check_topic
+
+    require_number("--rate", args.rate, 0, 1000, open_low=True)
+    require_number("--delay", args.delay, 0, 86400, "s")
+    require_number("--clock", args.clock, 0, 10000, "Hz")
+    require_number("--wait-for-subscribers", args.wait_for_subscribers, 0, 3600, "s")
     remap = {}
     for item in args.remap:
         src, sep, dst = item.partition(":=")
         if not sep or not src or not dst:
-            raise ValueError(f"--remap expects FROM:=TO, got {item!r}")
-        remap[src] = dst
+            raise ValueError(f"--remap expects FROM:=TO, got {item[:60]!r}")
+        remap[check_topic(src, "--remap")] = check_topic(dst, "--remap")
     rclpy.init(args=[sys.argv[0]])
     node = None
     try:

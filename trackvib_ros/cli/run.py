@@ -27,6 +27,9 @@ def run(args) -> int:
     from ..io.params import load_station_config
     from ..ros.suite import make_suite, run_process
 
+    from ..ros.names import check_namespace
+
+    check_namespace(args.namespace)
     if args.params:
         load_station_config(args.params)          # ConfigError: exit 2 naming the key
 

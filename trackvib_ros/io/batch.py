@@ -14,6 +14,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -107,17 +108,27 @@ def _write_atomic(path: Path, write) -> None:
     os.replace(tmp, path)
 
 
+def path_component(name: str) -> str:
+    """``name`` as one safe path component: characters other than letters, digits, ``_``,
+    ``-`` and ``.`` become ``_``, leading dots go (no ``..``, no separators), at most 64
+    characters; a station id from a bag never reaches outside the dataset."""
+    out = re.sub(r"\.{2,}", "_", re.sub(r"[^A-Za-z0-9_.-]", "_", str(name))).lstrip(".")[:64]
+    return out or "_"
+
+
 def write_rows(dataset: Path, rows: list[dict], bag_hash: str) -> list[str]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     groups: dict[tuple, list] = {}
     for r in rows:
+        r["site"] = path_component(r["site"])     # the partition value is the path value
         day = datetime.fromtimestamp(r["start_ns"] * 1e-9, tz=timezone.utc).date().isoformat()
         groups.setdefault((r["site"], day), []).append(r)
     written = []
     for (site, day), grp in sorted(groups.items()):
-        path = dataset / "passes" / f"site={site}" / f"date={day}" / f"{bag_hash}.parquet"
+        path = dataset / "passes" / f"site={path_component(site)}" / f"date={day}" / \
+            f"{path_component(bag_hash)}.parquet"
         table = pa.Table.from_pylist([{k: v for k, v in r.items() if k != "site"}
                                       for r in grp])
         _write_atomic(path, lambda p, t=table: pq.write_table(t, p))

@@ -16,6 +16,12 @@ from ..core.pipeline.config import StationConfig
 from .batch import analyze_bag_task
 
 STATUSES = ("analysed", "skipped", "failed")
+#: The local cluster listens on loopback only: the scheduler on a free port, and its HTTP
+#: server (always started by distributed, which binds 8787 even with dashboard_address=None)
+#: on a free loopback port with the dashboard off.
+LOCAL_CLUSTER = dict(threads_per_worker=1, processes=True, host="127.0.0.1",
+                     dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                     silence_logs=40)
 
 
 @dataclass
@@ -75,8 +81,7 @@ def _on_dask(bags, kw, workers, scheduler, client, done) -> None:
     if client is None and scheduler:
         client = Client(scheduler)
     elif client is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+        cluster = LocalCluster(**LOCAL_CLUSTER, n_workers=workers)
         client = Client(cluster)
     try:
         futures = client.map(analyze_bag_task, [str(b) for b in bags], pure=False, retries=3,

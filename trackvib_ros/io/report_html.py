@@ -16,6 +16,12 @@ import numpy as np
 SEV_Y = {"OK": 0, "INFO": 1, "WARNING": 2, "ALARM": 3}
 
 
+def _plain(text: str) -> str:
+    """Text from a bag shown as it is in a figure (matplotlib would read $...$ as maths and
+    fail on what it cannot parse)."""
+    return str(text).replace("\\", "\\\\").replace("$", r"\$")
+
+
 def _png(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
@@ -35,7 +41,7 @@ def _figures(st: dict) -> list[str]:
         df = seg["psd_resolution_hz"]
         for cid, p in seg["psd_m2_s4_per_hz"].items():
             f = np.arange(len(p)) * df
-            ax[0].loglog(f[1:], np.maximum(np.asarray(p[1:]), 1e-30), label=cid, lw=0.8)
+            ax[0].loglog(f[1:], np.maximum(np.asarray(p[1:]), 1e-30), label=_plain(cid), lw=0.8)
         ax[0].set(xlabel="frequency (Hz)", ylabel="PSD ((m/s$^2$)$^2$/Hz)",
                   title=f"segment {k + 1}: PSD ({seg['sample_rate_hz']:g} Hz)")
         ax[0].legend(fontsize=7)
@@ -43,7 +49,7 @@ def _figures(st: dict) -> list[str]:
         width = 0.8 / max(1, len(seg["band_levels_db_re_1e_6_m_s2"]))
         for j, (cid, lv) in enumerate(seg["band_levels_db_re_1e_6_m_s2"].items()):
             ax[1].bar(np.arange(len(mids)) + j * width, [v if v is not None else 0 for v in lv],
-                      width, label=cid)
+                      width, label=_plain(cid))
         ax[1].set_xticks(np.arange(len(mids))[::3], seg["band_labels"][::3], rotation=90,
                          fontsize=7)
         ax[1].set(ylabel="dB re 1e-6 m/s$^2$", title="1/3-octave levels (whole record)")
@@ -60,7 +66,7 @@ def _figures(st: dict) -> list[str]:
                 z = np.array([[np.nan if v is None else v for v in f["psd_levels_db"]]
                               for f in mine])
                 im = ax1.pcolormesh(t, np.arange(z.shape[1]), z.T, shading="nearest")
-                ax1.set(xlabel="time (s)", title=f"{cid}: band levels")
+                ax1.set(xlabel="time (s)", title=f"{_plain(cid)}: band levels")
                 fig.colorbar(im, ax=ax1, label="dB re 1e-6 m/s$^2$")
             out.append(_png(fig))
             plt.close(fig)
@@ -72,7 +78,7 @@ def _figures(st: dict) -> list[str]:
             bands = r["wavelength_bands"]
             ax.plot([f"{b['lower_mm']:g}-{b['upper_mm']:g}" for b in bands],
                     [b["rms_m_s2"] or 0 for b in bands], marker="o",
-                    label=f"pass {r['pass_id']} {r['channel']}")
+                    label=f"pass {r['pass_id']} {_plain(r['channel'])}")
         ax.set(xlabel="wavelength band (mm)", ylabel="RMS (m/s$^2$)", yscale="log",
                title="EN 13231 wavelength bands per pass")
         ax.legend(fontsize=6, ncol=2)

@@ -11,9 +11,32 @@ from ..core.track.description import Track, track_from_dict, with_overrides
 from ..core.track.presets import PRESETS, preset
 
 
+MAX_YAML_BYTES = 1 << 20     # 1 MiB: parameter files and track descriptions are a few kB
+MAX_YAML_DEPTH = 32          # nesting of mappings and lists
+MAX_YAML_ALIASES = 100       # *alias references (an alias bomb has millions)
+
+
+class YamlLimitError(yaml.YAMLError):
+    """A YAML document beyond the documented limits."""
+
+
 class SafeLoader12(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads YAML 1.2 floats: PyYAML follows YAML 1.1, where
-    ``2.1e11``, ``1e9`` and ``5E-3`` (no dot, or no sign in the exponent) are strings."""
+    """``yaml.SafeLoader`` that also reads YAML 1.2 floats (PyYAML follows YAML 1.1, where
+    ``2.1e11``, ``1e9`` and ``5E-3`` are strings) and refuses documents nested deeper than
+    MAX_YAML_DEPTH or with more than MAX_YAML_ALIASES alias references."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            self._aliases = getattr(self, "_aliases", 0) + 1
+            if self._aliases > MAX_YAML_ALIASES:
+                raise YamlLimitError(f"more than {MAX_YAML_ALIASES} alias references")
+        self._depth = getattr(self, "_depth", 0) + 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise YamlLimitError(f"nested deeper than {MAX_YAML_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 SafeLoader12.add_implicit_resolver(
@@ -28,10 +51,18 @@ def load_yaml(source: str | Path) -> dict:
     path = Path(source)
     if not path.is_file():
         raise ConfigError(f"{path}: no such file")
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise ConfigError(f"{path}: {size} bytes, more than the {MAX_YAML_BYTES} a YAML file "
+                          "may have here")
     try:
         data = yaml.load(path.read_text(encoding="utf-8"), Loader=SafeLoader12)  # noqa: S506 - safe
+    except YamlLimitError as exc:
+        raise ConfigError(f"{path}: refused: {exc}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+        raise ConfigError(f"{path}: not valid YAML ({str(exc)[:300]})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: refused: nested too deeply") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
     return data

@@ -52,7 +52,8 @@ class CorrugationNode(StageNode):
                                if "vehicles" in names else None)
 
     def on_speed(self, msg: Float64) -> None:
-        self.stage.set_speed(float(msg.data))
+        for obs in self.stage.set_speed(float(msg.data)):
+            self.pub_obs.publish(alert_to_msg(obs.alert, self.node_config.station_id, obs.active))
 
     def on_model(self, msg: TrackModelState) -> None:
         self.stage.set_resonances(resonances_from_msg(msg))

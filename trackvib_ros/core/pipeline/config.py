@@ -14,13 +14,13 @@ parameter namespace in ``config/trackvib.yaml``), except the node-level
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import enum
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import ConfigError
+from ..validate import closest, short as _short
 
 
 @dataclass(frozen=True)
@@ -58,18 +58,6 @@ def settings_of(cls) -> dict[str, tuple[dataclasses.Field, Setting]]:
     """{name: (field, Setting)} of a configuration dataclass, in declaration order."""
     return {f.name: (f, f.metadata["setting"]) for f in dataclasses.fields(cls)
             if "setting" in f.metadata}
-
-
-def closest(name: str, valid) -> str:
-    """' (did you mean X?)' for the valid name closest to ``name``, or ''."""
-    match = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.6)
-    return f" (did you mean {match[0]}?)" if match else ""
-
-
-def _short(value: Any) -> str:
-    """A bounded rendering of a value for error messages (never an unbounded repr)."""
-    text = repr(value) if isinstance(value, (str, int, float, bool)) else type(value).__name__
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def check_value(cls, name: str, value: Any) -> Any:

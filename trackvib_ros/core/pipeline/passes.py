@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..blocks import Block, Channel
-from ..errors import InputError
 from ..signal.spectra import StreamingWelch, WelchConfig, segment_length_for
 from .alerts import Alert, AlertKind, Observation, Severity
 from .config import PassConfig, SpeedSource
@@ -91,6 +90,9 @@ class PassResult:
         return veh.axle_positions_m[1] if veh else math.nan
 
 
+MAX_TOPIC_SPEED_M_S = 150.0       # 540 km/h: faster than any train in service
+
+
 def corrugation_resonances(table) -> dict[str, float]:
     """{name: Hz} of a twin's resonance table that passing frequencies are compared with
     (the wheelset modes are the vehicle's, not the track's)."""
@@ -108,6 +110,8 @@ class PassStage:
         self.history: dict[str, deque] = {}
         self.resonances: dict[str, float] = {}
         self.topic_speed_m_s = math.nan
+        self.last_stamp_ns = 0                # of the newest block (stamps the speed faults)
+        self.bad_speeds = 0
         self.passes = 0
 
     def _passby_config(self) -> PassbyConfig:
@@ -131,23 +135,35 @@ class PassStage:
         """The twin's resonance table, as (name, Hz) pairs."""
         self.resonances = corrugation_resonances(table)
 
-    def set_speed(self, speed_m_s: float) -> None:
+    def set_speed(self, speed_m_s: float) -> list[Observation]:
         """A measured train speed (m/s, the speed topic) for the passes that follow.
 
-        Raises
-        ------
-        InputError
-            Not finite or not positive (the value is not used).
+        The topic is validated like a sensor: a value that is not finite or outside
+        (0, MAX_TOPIC_SPEED_M_S] is not used, forgets the previous value (no stale speed
+        stands in for it) and is a sensor_fault observation (condition ``bad_speed``,
+        source ``speed``); a good value is an inactive one, so the alert clears.
         """
-        if not (math.isfinite(speed_m_s) and speed_m_s > 0):
-            raise InputError(f"speed topic value {speed_m_s} m/s is not finite and positive")
-        self.topic_speed_m_s = float(speed_m_s)
+        v = float(speed_m_s)
+        good = math.isfinite(v) and 0 < v <= MAX_TOPIC_SPEED_M_S
+        if good:
+            self.topic_speed_m_s = v
+        else:
+            self.topic_speed_m_s = math.nan
+            self.bad_speeds += 1
+        alert = Alert(AlertKind.SENSOR_FAULT, Severity.WARNING if not good else Severity.OK,
+                      "speed", self.last_stamp_ns,
+                      f"bad_speed: speed topic value {v:g} m/s refused (not in 0-"
+                      f"{MAX_TOPIC_SPEED_M_S:g} m/s)" if not good else "bad_speed no longer seen",
+                      condition="bad_speed", value=v, threshold=MAX_TOPIC_SPEED_M_S,
+                      unit="m/s")
+        return [Observation(alert, not good)]
 
     def feed(self, block: Block) -> list[PassResult]:
         rails = [i for i, c in enumerate(block.channels) if c.location.is_rail]
         if not rails:
             return []
         st = block.station_id
+        self.last_stamp_ns = block.end_stamp_ns
         if st not in self.streams:
             self.streams[st] = PassStream(self._passby_config(), self.config.max_buffer_s)
         known = self.known.setdefault(st, {})

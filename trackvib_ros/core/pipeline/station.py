@@ -77,11 +77,12 @@ class StationPipeline:
         return [obs, *self.alerts.feed(obs)]
 
     def feed_speed(self, speed_m_s: float) -> list[Event]:
-        try:
-            self.passes.set_speed(speed_m_s)
-        except TrackvibError:
+        out: list[Event] = []
+        before = self.passes.bad_speeds
+        self._observe(self.passes.set_speed(speed_m_s), out)
+        if self.passes.bad_speeds > before:
             self._count("speed")
-        return []
+        return out
 
     def feed_block(self, block: Block) -> list[Event]:
         out: list[Event] = []

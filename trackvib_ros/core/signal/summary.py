@@ -17,6 +17,7 @@ from .levels import level_db, rms
 from .peaks import Peak, find_peaks
 from .spectra import StreamingWelch, WelchConfig, check_finite
 from .standards.iso2631 import wk_weighted_psd
+from ..validate import require_number, require_order
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,14 @@ def summarize(samples: np.ndarray, sample_rate_hz: float, names: list[str],
               segment_length: int | None = None, max_peaks: int = 5) -> list[ChannelSummary]:
     """Spectral summary of ``samples`` (channels, n) in m/s^2 at ``sample_rate_hz``."""
     x = check_finite(np.atleast_2d(samples))
+    require_number("sample_rate_hz", sample_rate_hz, 0, 10e6, "Hz", open_low=True)
+    if segment_length is not None:
+        require_number("segment length", segment_length, 16, x.shape[1], "samples",
+                       integer=True)              # checked before anything is allocated
     f_high_hz = f_high_hz or min(10000.0, sample_rate_hz / 2.5)
+    require_number("f_low", f_low_hz, 0, None, "Hz", open_low=True)
+    require_number("f_high", f_high_hz, 0, sample_rate_hz / 2, "Hz", open_low=True)
+    require_order("f_low", f_low_hz, "f_high", f_high_hz)
     cfg = WelchConfig(sample_rate_hz=sample_rate_hz,
                       segment_length=segment_length or default_segment_length(x.shape[1]))
     est = StreamingWelch(cfg, x.shape[0])

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from ..errors import ConfigError
+from ..validate import closest, names_of, short
 
 
 def _check(obj, name: str, lo: float, hi: float, *, allow_zero: bool = False) -> None:
@@ -235,8 +236,9 @@ def track_from_dict(data: dict, name: str | None = None) -> Track:
         raise ConfigError(f"track description must be a mapping, got {type(data).__name__}")
     unknown = set(data) - set(SECTIONS) - {"name"}
     if unknown:
-        raise ConfigError(f"unknown track section(s): {', '.join(sorted(unknown))}; "
-                          f"known: {', '.join(SECTIONS)}")
+        first = next(iter(unknown))
+        raise ConfigError(f"unknown track section(s): {names_of(unknown)}"
+                          f"{closest(first, SECTIONS)}; known: {', '.join(SECTIONS)}")
     for required in ("rail", "support"):
         if data.get(required) is None:
             raise ConfigError(f"track description has no '{required}' section")
@@ -246,16 +248,22 @@ def track_from_dict(data: dict, name: str | None = None) -> Track:
         if section is None:
             continue
         if not isinstance(section, dict):
-            raise ConfigError(f"{key} must be a mapping or null, got {section!r}")
+            raise ConfigError(f"{key} must be a mapping or null, got {short(section)}")
         known = {f.name for f in fields(cls)}
         bad = set(section) - known
         if bad:
-            raise ConfigError(f"unknown key(s) in {key}: {', '.join(sorted(bad))}; "
+            raise ConfigError(f"unknown key(s) in {key}: {names_of(bad)}"
+                              f"{closest(next(iter(bad)), known)}; "
                               f"known: {', '.join(sorted(known))}")
+        for k, v in section.items():
+            scalar = (int, float, str, bool, type(None))
+            if not (isinstance(v, scalar) or (isinstance(v, (list, tuple)) and len(v) <= 1000
+                                              and all(isinstance(u, scalar) for u in v))):
+                raise ConfigError(f"{key}.{k}: expected a number, got {short(v)}")
         try:
             parts[key] = cls(**section)
-        except TypeError as exc:
-            raise ConfigError(f"{key}: {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{key}: {str(exc)[:200]}") from None
     return Track(**parts, name=name or str(data.get("name", "custom")))
 
 
@@ -266,15 +274,16 @@ def with_overrides(track: Track, assignments: list[str]) -> Track:
         key, sep, value = item.partition("=")
         section, dot, fname = key.strip().partition(".")
         if not sep or not dot:
-            raise ConfigError(f"--set expects section.field=value, got {item!r}")
+            raise ConfigError(f"--set expects section.field=value, got {short(item)}")
+        if section not in SECTIONS:
+            raise ConfigError(f"unknown track section {short(section)}"
+                              f"{closest(section, SECTIONS)}; known: {', '.join(SECTIONS)}")
         if data.get(section) is None:
-            if section not in SECTIONS:
-                raise ConfigError(f"unknown track section {section!r}")
             data[section] = {}
         try:
             data[section][fname] = float(value) if fname != "bearings_every" else int(value)
         except ValueError:
-            raise ConfigError(f"{key}: {value!r} is not a number") from None
+            raise ConfigError(f"{short(key)}: {short(value)} is not a number") from None
     return track_from_dict(data, track.name)
 
 
