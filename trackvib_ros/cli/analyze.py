@@ -1,13 +1,16 @@
 """``trackvib analyze BAG... --out DIR [--params FILE] [--topics ...] [--channel-map FILE]
 [--track T]``: the live suite's pipeline run offline over recorded bags (trackvib blocks or
 sensor_msgs/Imu topics of bags recorded by others). Writes ``results.json`` and a
-self-contained ``report.html``; exit 2 when a bag could not be read (the others are still
-analysed)."""
+self-contained ``report.html``. Exit 0 when every bag was read whole, 3 (partial) when a
+damaged bag was read up to its last good record, 2 when a bag could not be read at all
+(the others are still analysed)."""
 from __future__ import annotations
 
 import os
 import sys
 from pathlib import Path
+
+EXIT_PARTIAL = 3
 
 
 def add_parser(sub) -> None:
@@ -34,7 +37,10 @@ def add_parser(sub) -> None:
     batch.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                        help="local Dask cluster size (0: serial, in this process)")
     batch.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. "
-                                           "tcp://10.0.0.5:8786")
+                                           "tls://10.0.0.5:8786 (see README: use TLS)")
+    batch.add_argument("--tls-ca-file", help="CA certificate(s) of the cluster (PEM)")
+    batch.add_argument("--tls-cert", help="this client's certificate (PEM)")
+    batch.add_argument("--tls-key", help="this client's private key (PEM)")
     p.set_defaults(func=run)
 
 
@@ -75,9 +81,14 @@ def run(args) -> int:
           f"{out / 'report.html'}")
     for st in result.stations:
         print(f"  station {st.station}: {skipped_text(st)}")
+    for b in result.bags:
+        if b.damaged:
+            print(f"  partial: {b.file}: {b.damaged}", file=sys.stderr)
     for e in result.errors:
         print(f"  could not read {e.file}: {e.error}", file=sys.stderr)
-    return 2 if result.errors else 0
+    if result.errors:
+        return 2
+    return EXIT_PARTIAL if any(b.damaged for b in result.bags) else 0
 
 
 def skipped_text(st) -> str:
@@ -113,8 +124,15 @@ def _run_batch(args, out: Path, cmap, config) -> int:
         raise ValueError("no bags found in the inputs")
     if args.track != "none":
         load_track(config.twin.track, list(config.twin.overrides))   # refuse a bad track now
+    security = None
+    if args.tls_ca_file or args.tls_cert or args.tls_key:
+        if not (args.tls_ca_file and args.tls_cert and args.tls_key):
+            raise ValueError("TLS needs --tls-ca-file, --tls-cert and --tls-key together")
+        from distributed.security import Security
+        security = Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
+                            tls_client_key=args.tls_key, require_encryption=True)
     summary = run_batch(bags, Path(args.dataset), workers=args.workers,
-                        scheduler=args.scheduler, config=config,
+                        scheduler=args.scheduler, security=security, config=config,
                         with_model=args.track != "none", channel_map=cmap,
                         on_result=None if args.no_progress else print_progress(len(bags)))
     assert isinstance(summary, BatchSummary)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from datetime import datetime, timezone
 
-from ..io.bags import bag_info
+from ..io.recover import bag_info_tolerant
 
 
 def add_parser(sub) -> None:
@@ -39,7 +39,7 @@ def run(args) -> int:
                 print(f"skipped {n} messages of unknown type {t}")
             print(f"recovered {summary['messages']} messages to {summary['output']}")
         return 0
-    info = bag_info(args.bag)
+    info = bag_info_tolerant(args.bag)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -50,6 +50,8 @@ def run(args) -> int:
     print(f"Start:      {_time(info['start_ns'])}")
     print(f"End:        {_time(info['end_ns'])}")
     print(f"Messages:   {info['messages']}")
+    if info["damaged"]:
+        print(f"Damaged:    {info['damaged']}")
     print("Topics:")
     for t in info["topics"]:
         print(f"  {t['topic']}  |  {t['type']}  |  {t['count']} msgs  |  {t['serialization_format']}")

@@ -54,6 +54,8 @@ def run(args) -> int:
         rep = BagReplayer(node, args.bag, ReplayOptions(
             rate=args.rate, topics=args.topics, exclude_regex=args.exclude_regex, remap=remap,
             start_offset_s=args.start_offset, until_s=args.playback_until, clock_hz=args.clock))
+        for note in rep.notes:
+            print(f"trackvib replay: partial: {note}", file=sys.stderr)
         for t in sorted(rep.skipped_types):
             print(f"trackvib replay: no message package for {t}: its topics are skipped",
                   file=sys.stderr)

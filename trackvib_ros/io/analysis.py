@@ -3,8 +3,9 @@
 ``analyze_bags`` streams the bags one after the other (stations carried across them) into
 core.pipeline.station.StationAnalysis, then writes ``results.json`` (io.jsonio: strict
 JSON) and the self-contained ``report.html``. A bag that cannot be read is listed with
-its error, and the others are still analysed; a message that does not decode is skipped
-and counted in its station's ingest counters (``rejected_malformed``).
+its error, and the others are still analysed; a damaged MCAP bag is read up to its last good record
+(``damaged`` says where); a message that does not decode is skipped and counted in its
+station's ingest counters (``rejected_malformed``).
 """
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from ..core.pipeline.config import StationConfig
 from ..core.pipeline.results import StationResult
 from ..core.pipeline.station import StationAnalysis
 from ..core.track.description import Track
-from .bags import BagError, bag_info
+from .bags import BagError
+from .recover import bag_info_tolerant
 from .jsonio import to_jsonable, write_json
 from .records import analyze_into
 from .report_html import write_report
@@ -34,6 +36,7 @@ class BagRecord:
     messages: int
     blocks: int
     duration_s: float
+    damaged: str = ""          # where a damaged bag stopped being readable ("" : intact)
 
 
 @dataclass
@@ -84,14 +87,15 @@ def analyze_bags(bag_paths, config: StationConfig, track: Track | None, topics=N
     t0 = time.monotonic()
     for bag in bag_paths:
         try:
-            info = bag_info(bag)
+            info = bag_info_tolerant(bag)
             prog = Progress(str(bag), info["messages"], progress)
+            notes: list[str] = []
             n_blocks = analyze_into(stations, bag, lambda s: StationAnalysis(s, track, config, vehicles),
                                     topics, channel_map, prog,
-                                    config.ingest.imu_block_samples)
+                                    config.ingest.imu_block_samples, notes)
             prog.done()
             run.bags.append(BagRecord(str(bag), info["messages"], n_blocks,
-                                      info["duration_s"]))
+                                      info["duration_s"], "; ".join(notes) or info["damaged"]))
             if n_blocks == 0:
                 run.errors.append(BagFailure(str(bag), "no AccelerationBlock or "
                                              "sensor_msgs/Imu messages could be read"))

@@ -44,7 +44,7 @@ def run_batch(bags: list[Path], dataset: Path, *, workers: int = 0, scheduler: s
               config: StationConfig = StationConfig(), with_model: bool = True,
               channel_map: dict | None = None,
               on_result: Callable[[dict, object], None] | None = None,
-              client=None) -> BatchSummary:
+              client=None, security=None) -> BatchSummary:
     """Every bag's task result (in completion order) in a BatchSummary. ``workers=0`` and
     no scheduler: serial, in this process. ``on_result(result, client)`` is called as each
     bag completes. ``client``: an existing dask.distributed Client (left open)."""
@@ -63,7 +63,7 @@ def run_batch(bags: list[Path], dataset: Path, *, workers: int = 0, scheduler: s
         for b in bags:
             done(analyze_bag_task(str(b), **kw), None)
     else:
-        _on_dask(bags, kw, workers, scheduler, client, done)
+        _on_dask(bags, kw, workers, scheduler, client, done, security)
     summary = BatchSummary(__version__, str(dataset), config, wall_time_s=time.monotonic() - t0)
     for r in results:
         summary.bags.append({k: v for k, v in r.items() if k != "results"})
@@ -74,12 +74,12 @@ def run_batch(bags: list[Path], dataset: Path, *, workers: int = 0, scheduler: s
     return summary
 
 
-def _on_dask(bags, kw, workers, scheduler, client, done) -> None:
+def _on_dask(bags, kw, workers, scheduler, client, done, security=None) -> None:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster, own = None, client is None
     if client is None and scheduler:
-        client = Client(scheduler)
+        client = Client(scheduler, security=security)
     elif client is None:
         cluster = LocalCluster(**LOCAL_CLUSTER, n_workers=workers)
         client = Client(cluster)

@@ -22,7 +22,7 @@ from ..core.errors import ConfigError, InputError
 from ..core.pipeline.imu import ImuBatcher, channel_id_for_topic, imu_channel
 from rosbags.serde import SerdeError
 
-from .bags import read_messages
+from .recover import read_messages_tolerant
 from .messages import BLOCK_TYPE, block_from_msg
 from .typestore import typestore
 
@@ -48,13 +48,15 @@ def _station_of(topic: str, default: str) -> str:
 
 def station_blocks(path: str | Path, topics: list[str] | None = None,
                    channel_map: dict | None = None, imu_samples: int = 200,
-                   progress=None) -> Iterator[tuple[str, Block | float | Undecodable]]:
+                   progress=None, notes: list[str] | None = None
+                   ) -> Iterator[tuple[str, Block | float | Undecodable]]:
     """(station id, Block | speed m/s | Undecodable) from every block, Imu and speed topic
-    of the bag, in log-time order; progress(k) per message."""
+    of the bag, in log-time order; progress(k) per message. A damaged MCAP bag is read up
+    to its last good record, with a note in ``notes``."""
     ts = typestore()
     cmap = channel_map or {}
     imu: dict[str, tuple[str, ImuBatcher]] = {}      # topic: (axis, batcher)
-    for k, (topic, msgtype, t, raw, _) in enumerate(read_messages(path, topics)):
+    for k, (topic, msgtype, t, raw, _) in enumerate(read_messages_tolerant(path, topics, notes)):
         if progress:
             progress(k + 1)
         is_speed = msgtype == SPEED_TYPE and topic.endswith("/speed") and topic.count("/") >= 2
@@ -96,12 +98,13 @@ def _imu_feed(axis: str, batcher: ImuBatcher, m) -> Block | None:
 
 
 def analyze_into(stations: dict, path, make, topics=None, channel_map=None,
-                 progress=None, imu_samples: int = 200) -> int:
+                 progress=None, imu_samples: int = 200, notes: list[str] | None = None) -> int:
     """Feed every block, speed and undecodable message of the bag to ``stations[station]``
     (created by ``make(station)``, a core.pipeline.station.StationAnalysis); returns the
     number of blocks."""
     n = 0
-    for station, item in station_blocks(path, topics, channel_map, imu_samples, progress):
+    for station, item in station_blocks(path, topics, channel_map, imu_samples, progress,
+                                        notes):
         if station not in stations:
             stations[station] = make(station)
         if isinstance(item, float):

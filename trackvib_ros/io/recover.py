@@ -8,13 +8,16 @@ typestore (ROS 2 Jazzy standard types + trackvib_msgs) are skipped and counted.
 """
 from __future__ import annotations
 
+import shutil
+import tempfile
 from pathlib import Path
+from typing import Iterator
 
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2.metadata import parse_qos
 
-from .bags import BagError, BagWriter
+from .bags import BagError, BagWriter, TopicError, bag_info, read_messages
 from .typestore import typestore
 
 
@@ -61,4 +64,74 @@ def recover(src: str | Path, dst: str | Path, compression: str = "zstd") -> dict
             summary["files"].append({"file": str(f), "messages": n, "stopped": stop,
                                      "size_bytes": f.stat().st_size})
             summary["messages"] += n
+    if summary["messages"] == 0 and all(f["stopped"] for f in summary["files"]):
+        shutil.rmtree(dst, ignore_errors=True)
+        first = summary["files"][0]
+        raise BagError(f"{first['file']}: no MCAP record could be read ({first['stopped']}): "
+                       "not an MCAP file, or damaged from its start")
     return summary
+
+
+def _damage_note(summary: dict) -> str:
+    parts = [f"{Path(f['file']).name} damaged at byte {_byte(f['stopped'])} of "
+             f"{f['size_bytes']}" for f in summary["files"] if f["stopped"]]
+    return "; ".join(parts) + f": read up to the last good record ({summary['messages']} " \
+        "messages)"
+
+
+def _byte(stopped: str) -> str:
+    return stopped.rsplit("at byte ", 1)[-1] if "at byte " in stopped else "?"
+
+
+def _is_mcap(path: Path) -> bool:
+    return path.suffix == ".mcap" or (path.is_dir() and any(path.rglob("*.mcap")))
+
+
+def read_messages_tolerant(path: str | Path, topics: list[str] | None = None,
+                           notes: list[str] | None = None) -> Iterator[tuple]:
+    """``read_messages``, but a damaged MCAP bag (truncated, a corrupt record) is read up to
+    its last good record (the recover logic), with a note appended to ``notes`` saying where
+    it is damaged; messages already yielded are not yielded again."""
+    path = Path(path)
+    k = 0
+    try:
+        for m in read_messages(path, topics):
+            k += 1
+            yield m
+        return
+    except TopicError:
+        raise
+    except BagError as first:
+        if not _is_mcap(path):
+            raise
+        error = first
+    with tempfile.TemporaryDirectory(prefix="trackvib-recover-") as tmp:
+        try:
+            summary = recover(path, Path(tmp) / "bag")
+        except BagError:
+            raise error from None
+        if notes is not None:
+            notes.append(_damage_note(summary))
+        for i, m in enumerate(read_messages(Path(tmp) / "bag", topics)):
+            if i >= k:
+                yield m
+
+
+def bag_info_tolerant(path: str | Path) -> dict:
+    """``bag_info``; for a damaged MCAP bag, the information of what can be read of it, with
+    ``damaged`` saying where (the file's own index is then not trusted)."""
+    try:
+        return {**bag_info(path), "damaged": ""}
+    except BagError as error:
+        path = Path(path)
+        if not path.exists() or not _is_mcap(path) or \
+                (path.is_file() and path.stat().st_size == 0):
+            raise
+        with tempfile.TemporaryDirectory(prefix="trackvib-recover-") as tmp:
+            try:
+                summary = recover(path, Path(tmp) / "bag")
+            except BagError:
+                raise error from None
+            info = bag_info(Path(tmp) / "bag")
+        files = [f["file"] for f in summary["files"]]
+        return {**info, "path": str(path), "files": files, "damaged": _damage_note(summary)}

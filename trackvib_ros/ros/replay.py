@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
-from ..io.bags import BagError, read_messages
+from ..io.bags import BagError
+from ..io.recover import read_messages_tolerant
 from .qos import events_qos, latched_qos
 
 
@@ -47,7 +48,8 @@ class BagReplayer:
             exclude = re.compile(options.exclude_regex) if options.exclude_regex else None
         except re.error as exc:
             raise ValueError(f"--exclude-regex {options.exclude_regex[:60]!r}: {exc}") from None
-        every = list(read_messages(bag, options.topics))
+        self.notes: list[str] = []
+        every = list(read_messages_tolerant(bag, options.topics, self.notes))
         self.messages = [m for m in every if not (exclude and exclude.search(m[0]))]
         if every and not self.messages:
             raise BagError(f"{bag}: --exclude-regex leaves no topic; the bag's topics: "

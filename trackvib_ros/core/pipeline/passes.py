@@ -182,7 +182,8 @@ class PassStage:
             return SpeedEstimate(self.topic_speed_m_s, math.nan, SpeedSource.TOPIC,
                                  "the latest speed topic value")
         if auto or src is SpeedSource.SIGNALS:
-            return estimate_speed(cp.samples, cp.sample_rate_hz, rails,
+            near = sorted(rails, key=lambda k: _offset(chans[k]))   # the support rail first
+            return estimate_speed(cp.samples, cp.sample_rate_hz, near,
                                   [ch.position_m for ch in chans], self.vehicles,
                                   SpeedSettings(agreement=c.speed_agreement))
         return SpeedEstimate(math.nan, math.nan, SpeedSource.UNKNOWN,

@@ -187,22 +187,39 @@ class SpeedEstimate:
 
 
 LOWPASS_RATE_HZ = 1000.0     # the low-passed signal is computed at about this rate
+ANTI_ALIAS_HZ = 100.0        # one-pass 4th-order Butterworth before decimating to it
 
 
 def lowpass(x: np.ndarray, sample_rate_hz: float, cutoff_hz: float
             ) -> tuple[np.ndarray, float, float]:
-    """(zero-phase 4th-order Butterworth low-pass of ``x``, its sample rate, the time of its
-    first sample in s from the first input sample): the signal is first decimated to about
-    LOWPASS_RATE_HZ by a zero-phase polyphase FIR (scipy.signal.resample_poly, Kaiser
-    window: the strong rail vibration above 500 Hz must not alias into the 20 Hz band),
-    then filtered (scipy.signal.sosfiltfilt) at the low rate."""
+    """(zero-phase low-pass of ``x`` below ``cutoff_hz``, its sample rate, the time of its
+    first sample in s from the first input sample).
+
+    At rates above 2 LOWPASS_RATE_HZ the signal is first filtered once by a 4th-order
+    Butterworth at ANTI_ALIAS_HZ (82 dB down at the decimated rate, where the rail's
+    strong kHz vibration would alias into the band) and decimated to about
+    LOWPASS_RATE_HZ; that filter's delay, constant below cutoff_hz to within 0.2 %
+    (2.61 / (2 pi ANTI_ALIAS_HZ) = 4.2 ms), shifts every axle alike and is taken off the
+    first-sample time. Then a zero-phase 4th-order Butterworth at ``cutoff_hz``
+    (scipy.signal.sosfiltfilt). Half the work of filtering at the full rate (measured:
+    3.4 ms for 14 s at 25.6 kHz, 6.6 ms without decimation).
+    """
     x = np.asarray(x, dtype=float)
-    m = max(1, int(sample_rate_hz // LOWPASS_RATE_HZ))
-    if m > 1:
-        x = scipy.signal.resample_poly(x, 1, m)
+    m = int(sample_rate_hz // LOWPASS_RATE_HZ)
+    t_first = 0.0
+    if m >= 2:
+        aa = scipy.signal.butter(4, ANTI_ALIAS_HZ, "low", fs=sample_rate_hz, output="sos")
+        x = scipy.signal.sosfilt(aa, x - x.mean())[::m]
+        t_first = -_BUTTER4_DELAY / (2 * math.pi * ANTI_ALIAS_HZ)
+    else:
+        m = 1
     fs = sample_rate_hz / m
     sos = scipy.signal.butter(4, cutoff_hz, "low", fs=fs, output="sos")
-    return scipy.signal.sosfiltfilt(sos, x), fs, 0.0
+    return scipy.signal.sosfiltfilt(sos, x), fs, t_first
+
+
+#: low-frequency group delay of a 4th-order Butterworth low-pass, in units of 1 / omega_c
+_BUTTER4_DELAY = 2.6131
 
 
 def axle_minima(y: np.ndarray, sample_rate_hz: float, min_gap_s: float,
@@ -210,9 +227,7 @@ def axle_minima(y: np.ndarray, sample_rate_hz: float, min_gap_s: float,
     """Times (s) of the prominent minima of a low-passed rail signal ``y`` (parabolic
     vertex), at least ``min_gap_s`` apart and with a prominence of at least
     ``min_prominence`` times the most prominent one's."""
-    depth = -y
-    if not np.any(depth > 0):
-        return np.empty(0)
+    depth = -(y - np.median(y))        # an offset does not move a minimum; prominence counts
     idx, props = scipy.signal.find_peaks(depth, distance=max(1, int(min_gap_s * sample_rate_hz)),
                                          prominence=0.0)
     keep = props["prominences"] >= props["prominences"].max() * min_prominence if idx.size \
@@ -241,6 +256,9 @@ def match_axles(times_s: np.ndarray, vehicles, s: SpeedSettings) -> tuple[AxleMa
             x = veh.train(cars)
             if x.size > 2 * t.size + 2:
                 break
+            if t.size - x.size > s.extra_minima_per_car * cars or \
+                    x.size * s.min_matched_fraction > t.size:
+                continue                 # too many minima left over, or too few found
             gap = float(np.min(np.diff(x)))
             for anchor in t[:2]:
                 m = _fit(t, anchor, x, gap, s)
@@ -290,8 +308,12 @@ def _fit(t: np.ndarray, anchor: float, x: np.ndarray, gap: float, s: SpeedSettin
     is matched, refined by the least-squares line t = t0 + x / v and matched again."""
     later = t[t > anchor] - anchor
     hyps = np.concatenate([x[-1] / later, x[1] / later]) if later.size else np.empty(0)
+    hyps = hyps[(hyps >= s.min_speed_m_s) & (hyps <= s.max_speed_m_s)]
+    if hyps.size:                        # hypotheses within 0.2 % of each other: one
+        hyps = np.unique(np.round(np.log(hyps) / 0.002))
+        hyps = np.exp(hyps * 0.002)
     best = None
-    for v in hyps[(hyps >= s.min_speed_m_s) & (hyps <= s.max_speed_m_s)]:
+    for v in hyps:
         t0, got = anchor, None
         for _ in range(2):
             got = _match_at(t, t0, x, gap, v, s)
@@ -355,13 +377,27 @@ def time_of_flight(a: np.ndarray, b: np.ndarray, sample_rate_hz: float, separati
     return v, std, ""
 
 
+def _speed_channels(rails: list[int], positions_m: list[float]) -> list[int]:
+    """At most two rail channels: the first given (the caller's preferred, e.g. the one
+    nearest a support) and the one farthest from it along the track (the longest time of
+    flight baseline); two are enough for the consistency check, and each costs a filter."""
+    if len(rails) <= 2:
+        return list(rails)
+    first = rails[0]
+    far = max(rails[1:], key=lambda k: abs(positions_m[k] - positions_m[first])
+              if math.isfinite(positions_m[k] - positions_m[first]) else -1.0)
+    return [first, far]
+
+
 def estimate_speed(samples: np.ndarray, sample_rate_hz: float, rails: list[int],
                    positions_m: list[float], vehicles, s: SpeedSettings = SpeedSettings()
                    ) -> SpeedEstimate:
-    """The speed of one pass from its rail channels (``samples`` rows ``rails``, sensors at
-    ``positions_m`` along the track); see the module docstring."""
+    """The speed of one pass from its rail channels (``samples`` rows ``rails``, preferred
+    first, sensors at ``positions_m`` along the track; at most two are used); see the
+    module docstring."""
     if not rails:
         return SpeedEstimate(math.nan, math.nan, SpeedSource.UNKNOWN, "no rail channel")
+    rails = _speed_channels(rails, positions_m)
     low = {k: lowpass(samples[k], sample_rate_hz, s.lowpass_hz) for k in rails}
     y = {k: v[0] for k, v in low.items()}
     fs_low, t_first = low[rails[0]][1], low[rails[0]][2]
