@@ -198,9 +198,9 @@ def lowpass(x: np.ndarray, sample_rate_hz: float, cutoff_hz: float
     At rates above 2 LOWPASS_RATE_HZ the signal is first filtered once by a 4th-order
     Butterworth at ANTI_ALIAS_HZ (82 dB down at the decimated rate, where the rail's
     strong kHz vibration would alias into the band) and decimated to about
-    LOWPASS_RATE_HZ; that filter's delay, constant below cutoff_hz to within 0.2 %
-    (2.61 / (2 pi ANTI_ALIAS_HZ) = 4.2 ms), shifts every axle alike and is taken off the
-    first-sample time. Then a zero-phase 4th-order Butterworth at ``cutoff_hz``
+    LOWPASS_RATE_HZ; that filter's group delay, 4.16 ms at DC (2.613 / (2 pi
+    ANTI_ALIAS_HZ)) and 4.23 ms at 20 Hz (scipy.signal.group_delay), shifts every axle
+    alike to within 0.1 ms and is taken off the first-sample time. Then a zero-phase 4th-order Butterworth at ``cutoff_hz``
     (scipy.signal.sosfiltfilt). Half the work of filtering at the full rate (measured:
     3.4 ms for 14 s at 25.6 kHz, 6.6 ms without decimation).
     """
