@@ -139,3 +139,5 @@ def test_full_disk_stops_the_recorder_cleanly_and_keeps_what_was_flushed(tmp_pat
     want = make_blocks(40, 4, 4096, 7)
     # 65.6 KB blocks, 1.5 MB limit: at least the chunks flushed before it (>= 16 blocks)
     assert 16 <= len(got) < 40 and got == want[:len(got)]
+    # the reported count is what is on disk, not what was received
+    assert f"recorded {len(got)} messages" in stdout, stdout

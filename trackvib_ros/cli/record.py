@@ -22,6 +22,18 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _on_disk(output: str) -> int:
+    """Messages readable from the bag as it is on disk (a damaged one up to its last good
+    record, counted without writing anything): what the recorder reports, never what it
+    merely received."""
+    from ..io.bags import BagError, bag_info
+    from ..io.recover import count_readable
+    try:
+        return int(bag_info(output)["messages"])
+    except BagError:
+        return count_readable(output)
+
+
 def run(args) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -66,8 +78,13 @@ def run(args) -> int:
             if rec.failed is not None:
                 print(f"trackvib record: recording stopped after {rec.received} messages: "
                       f"{rec.failed}", file=sys.stderr, flush=True)
-            print(f"recorded {rec.received} messages on {len(rec.subscriptions)} topics to "
+            on_disk = _on_disk(args.output)
+            print(f"recorded {on_disk} messages on {len(rec.subscriptions)} topics to "
                   f"{args.output}", flush=True)
+            if on_disk != rec.received:
+                print(f"trackvib record: {rec.received} messages were received, {on_disk} are "
+                      "on disk (the rest were in the chunk the error cut off)",
+                      file=sys.stderr, flush=True)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

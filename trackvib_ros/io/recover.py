@@ -31,6 +31,24 @@ def _mcap_files(src: Path) -> list[Path]:
     raise BagError(f"{src}: no MCAP file to recover")
 
 
+def _messages(f: Path, stop: list):
+    """(message type, channel record, message record) of every complete message record of
+    the MCAP file ``f``; where reading stopped is appended to ``stop``."""
+    schemas, channels = {}, {}
+    with open(f, "rb") as fh:
+        try:
+            for rec in StreamReader(fh, skip_magic=False).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, Message):
+                    ch = channels.get(rec.channel_id)
+                    yield (schemas.get(ch.schema_id) if ch else None), ch, rec
+        except Exception as exc:   # noqa: BLE001 - any decode failure ends the file
+            stop.append(f"{type(exc).__name__}: {exc} at byte {fh.tell()}")
+
+
 def recover(src: str | Path, dst: str | Path, compression: str = "zstd") -> dict:
     """Recover ``src`` (a bag folder or .mcap) into the new bag ``dst``; returns a summary."""
     src, dst = Path(src), Path(dst)
@@ -39,29 +57,18 @@ def recover(src: str | Path, dst: str | Path, compression: str = "zstd") -> dict
                "skipped_types": {}}
     with BagWriter(dst, compression=compression) as out:
         for f in _mcap_files(src):
-            schemas, channels, n, stop = {}, {}, 0, None
-            with open(f, "rb") as fh:
-                try:
-                    for rec in StreamReader(fh, skip_magic=False).records:
-                        if isinstance(rec, Schema):
-                            schemas[rec.id] = rec.name
-                        elif isinstance(rec, Channel):
-                            channels[rec.id] = rec
-                        elif isinstance(rec, Message):
-                            ch = channels.get(rec.channel_id)
-                            msgtype = schemas.get(ch.schema_id) if ch else None
-                            if msgtype not in known:
-                                key = str(msgtype)
-                                summary["skipped_types"][key] = \
-                                    summary["skipped_types"].get(key, 0) + 1
-                                continue
-                            qos = parse_qos(ch.metadata.get("offered_qos_profiles", "") or [])
-                            out.add_topic(ch.topic, msgtype, qos)
-                            out.write(ch.topic, rec.log_time, rec.data)
-                            n += 1
-                except Exception as exc:   # noqa: BLE001 - any decode failure ends the file
-                    stop = f"{type(exc).__name__}: {exc} at byte {fh.tell()}"
-            summary["files"].append({"file": str(f), "messages": n, "stopped": stop,
+            n, stop = 0, []
+            for msgtype, ch, rec in _messages(f, stop):
+                if msgtype not in known:
+                    key = str(msgtype)
+                    summary["skipped_types"][key] = summary["skipped_types"].get(key, 0) + 1
+                    continue
+                qos = parse_qos(ch.metadata.get("offered_qos_profiles", "") or [])
+                out.add_topic(ch.topic, msgtype, qos)
+                out.write(ch.topic, rec.log_time, rec.data)
+                n += 1
+            summary["files"].append({"file": str(f), "messages": n,
+                                     "stopped": stop[0] if stop else None,
                                      "size_bytes": f.stat().st_size})
             summary["messages"] += n
     if summary["messages"] == 0 and all(f["stopped"] for f in summary["files"]):
@@ -70,6 +77,17 @@ def recover(src: str | Path, dst: str | Path, compression: str = "zstd") -> dict
         raise BagError(f"{first['file']}: no MCAP record could be read ({first['stopped']}): "
                        "not an MCAP file, or damaged from its start")
     return summary
+
+
+def count_readable(src: str | Path) -> int:
+    """Messages of known types in the complete records of the MCAP file(s) of ``src``,
+    read as ``recover`` reads them, without writing anything (0 when none)."""
+    known = typestore().types
+    try:
+        files = _mcap_files(Path(src))
+    except BagError:
+        return 0
+    return sum(msgtype in known for f in files for msgtype, _, _ in _messages(f, []))
 
 
 def _damage_note(summary: dict) -> str:
