@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
-from ..io.bags import BagError
-from ..io.recover import read_messages_tolerant
+from ..io.bags import BagError, TopicError
+from ..io.recover import bag_info_tolerant, read_messages_tolerant
 from .qos import events_qos, latched_qos
 
 
@@ -41,21 +41,34 @@ class ReplayOptions:
 
 
 class BagReplayer:
+    """Publishes a bag's messages with their timing, streaming: the bag's index (topics,
+    types, offered QoS, first and last stamps; ``bag_info``) is read up front and the
+    messages are read as they are played, so memory does not grow with the bag."""
+
     def __init__(self, node, bag, options: ReplayOptions = ReplayOptions()):
         self.node = node
+        self.bag = bag
         self.options = options
         try:
             exclude = re.compile(options.exclude_regex) if options.exclude_regex else None
         except re.error as exc:
             raise ValueError(f"--exclude-regex {options.exclude_regex[:60]!r}: {exc}") from None
-        self.notes: list[str] = []
-        every = list(read_messages_tolerant(bag, options.topics, self.notes))
-        self.messages = [m for m in every if not (exclude and exclude.search(m[0]))]
-        if every and not self.messages:
+        info = bag_info_tolerant(bag)
+        self.notes: list[str] = [info["damaged"]] if info["damaged"] else []
+        have = {t["topic"]: t for t in info["topics"]}
+        if options.topics is not None:
+            missing = sorted(set(options.topics) - set(have))
+            if missing:
+                raise TopicError(f"{bag}: no topic {', '.join(missing)} in the bag; its "
+                                 f"topics: {', '.join(sorted(have)) or 'none'}")
+        chosen = [t for t in (options.topics if options.topics is not None else sorted(have))
+                  if not (exclude and exclude.search(t))]
+        if have and not chosen:
             raise BagError(f"{bag}: --exclude-regex leaves no topic; the bag's topics: "
-                           f"{', '.join(sorted({m[0] for m in every}))}")
-        if self.messages:
-            span_s = (self.messages[-1][2] - self.messages[0][2]) * 1e-9
+                           f"{', '.join(sorted(have))}")
+        self._start_ns = info["start_ns"] or 0
+        if info["messages"]:
+            span_s = info["duration_s"]
             if not 0 <= options.start_offset_s <= span_s:
                 raise ValueError(f"--start-offset {options.start_offset_s:g} s is outside the "
                                  f"bag (0 to {span_s:.3f} s)")
@@ -63,24 +76,28 @@ class BagReplayer:
                 raise ValueError(f"the playback end {options.until_s:g} s is not after the "
                                  f"start offset {options.start_offset_s:g} s")
         self.publishers = {}
+        self._latched: set[str] = set()
         self.skipped_types: set[str] = set()
-        for topic, msgtype, _, _, conn in self.messages:
-            if topic in self.publishers or msgtype in self.skipped_types:
-                continue
+        for topic in chosen:
+            msgtype = have[topic]["type"]
             cls = message_class(msgtype)
             if cls is None:
                 self.skipped_types.add(msgtype)
                 continue
-            qos = latched_qos(100) if _transient_local(conn) else events_qos(1000)
+            latched = _transient_local(have[topic]["offered_qos_profiles"])
+            if latched:
+                self._latched.add(topic)
             self.publishers[topic] = node.create_publisher(
-                cls, options.remap.get(topic, topic), qos)
+                cls, options.remap.get(topic, topic), latched_qos(100) if latched
+                else events_qos(1000))
+        self._topics = sorted(self.publishers)
         self.clock_pub = node.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
         self.published = 0
         self.published_by_topic: dict[str, int] = {}
 
     @property
     def start_ns(self) -> int:
-        return self.messages[0][2] if self.messages else 0
+        return self._start_ns
 
     def play(self, spin, lockstep=None) -> int:
         """Publish everything; ``spin(timeout_s)`` runs the caller's executor while waiting.
@@ -89,15 +106,15 @@ class BagReplayer:
         until it returns True (e.g. until the suite has taken the message).
         """
         o = self.options
-        if not self.messages:
+        if not self._topics:
             return 0
         t_first = self.start_ns + int(o.start_offset_s * 1e9)
         t_last = self.start_ns + int(o.until_s * 1e9) if o.until_s is not None else None
         wall0 = time.monotonic()
         next_clock = 0.0
-        for k, (topic, msgtype, t_ns, raw, conn) in enumerate(self.messages):
-            pub = self.publishers.get(topic)
-            if pub is None or (t_ns < t_first and not _transient_local(conn)):
+        for topic, _, t_ns, raw, _ in read_messages_tolerant(self.bag, self._topics):
+            pub = self.publishers[topic]
+            if t_ns < t_first and topic not in self._latched:
                 continue
             if t_last is not None and t_ns > t_last:
                 break
@@ -125,7 +142,6 @@ class BagReplayer:
         return self.published
 
 
-def _transient_local(conn) -> bool:
-    ext = getattr(conn, "ext", None)
-    qos = getattr(ext, "offered_qos_profiles", "") if ext else ""
-    return "transient_local" in str(qos).lower() or "durability: 1" in str(qos)
+def _transient_local(qos_text: str) -> bool:
+    """Whether a topic's offered QoS (as ``bag_info`` renders it) is transient local."""
+    return "transient_local" in str(qos_text).lower() or "durability: 1" in str(qos_text)
