@@ -55,3 +55,17 @@ def test_recover_of_a_file_that_is_no_mcap(tmp_path, capsys):
     assert main(["bag", "recover", str(junk), str(tmp_path / "out")]) == 2
     assert "no MCAP record could be read" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_bag_info_checks_the_metadata_against_the_files(tmp_path, capsys):
+    liar = tmp_path / "liar"
+    shutil.copytree(BAG, liar)
+    meta = liar / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("message_count: 271",
+                                             "message_count: 1000000000000000000"))
+    assert main(["bag", "info", str(liar)]) == 0
+    out = capsys.readouterr().out
+    assert "Messages:   276" in out and "1000000000000000000 msgs" not in out
+    assert "metadata DISAGREES with the files' summaries" in out
+    assert main(["bag", "info", str(BAG)]) == 0
+    assert "metadata agrees with the files' summaries" in capsys.readouterr().out

@@ -52,6 +52,8 @@ def run(args) -> int:
     print(f"Messages:   {info['messages']}")
     if info["damaged"]:
         print(f"Damaged:    {info['damaged']}")
+    if info.get("metadata_check"):
+        print(f"Checked:    {info['metadata_check']}")
     print("Topics:")
     for t in info["topics"]:
         print(f"  {t['topic']}  |  {t['type']}  |  {t['count']} msgs  |  {t['serialization_format']}")

@@ -287,13 +287,42 @@ def bag_info(path: str | Path) -> dict:
         compression = _compression(files)
     except Exception as exc:  # noqa: BLE001 - see read_messages
         raise _bag_error(path, exc) from None
+    check = _check_counts(files, topics)
     total = sum(t["count"] for t in topics)
     empty = total == 0
     return {"path": str(path), "files": files, "storage": storage,
-            "compression": compression,
+            "compression": compression, "metadata_check": check,
             "messages": total, "topics": sorted(topics, key=lambda t: t["topic"]),
             "start_ns": None if empty else int(start), "end_ns": None if empty else int(end),
             "duration_s": 0.0 if empty else (int(end) - int(start)) * 1e-9}
+
+
+def _check_counts(files: list[str], topics: list[dict]) -> str:
+    """Per-topic message counts from the MCAP files' own summaries (their statistics
+    records) put in ``topics`` when they disagree with the metadata's (rosbag2's
+    metadata.yaml can be stale or wrong: it is a separate file); says which it trusts."""
+    from mcap.reader import make_reader
+
+    if not files or not all(f.endswith(".mcap") for f in files):
+        return "sqlite3: counts from the database" if files else ""
+    counts: dict[str, int] = {}
+    for f in files:
+        with open(f, "rb") as fh:
+            summary = make_reader(fh).get_summary()
+        if summary is None or summary.statistics is None:
+            return "a file has no summary: counts from metadata.yaml, not verified"
+        for cid, n in summary.statistics.channel_message_counts.items():
+            topic = summary.channels[cid].topic if cid in summary.channels else None
+            if topic is not None:
+                counts[topic] = counts.get(topic, 0) + int(n)
+    wrong = [(t["topic"], t["count"], counts.get(t["topic"], 0)) for t in topics
+             if t["count"] != counts.get(t["topic"], 0)]
+    if not wrong:
+        return "metadata agrees with the files' summaries"
+    for t in topics:
+        t["count"] = counts.get(t["topic"], 0)
+    shown = ", ".join(f"{topic}: metadata {a}, files {b}" for topic, a, b in wrong[:5])
+    return f"metadata DISAGREES with the files' summaries ({shown}): the files' are shown"
 
 
 def _compression(files: list[str]) -> str:
