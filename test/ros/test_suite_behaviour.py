@@ -131,8 +131,10 @@ def test_same_input_twice_gives_identical_alerts(tmp_path, child_env):
 @pytest.mark.parametrize("executor", ["single", "multi", "events"])
 def test_trackvib_run_stops_cleanly_on_sigint(child_env, executor):
     import signal
+    # everything from --ros-args on reaches rclpy (here: the log level)
     proc = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--executor",
-                             executor, "--namespace", f"/trackvib/sigint_{executor}"],
+                             executor, "--namespace", f"/trackvib/sigint_{executor}",
+                             "--ros-args", "--log-level", "debug"],
                             env=child_env, stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)
     assert proc.poll() is None, proc.stderr.read()
@@ -142,4 +144,5 @@ def test_trackvib_run_stops_cleanly_on_sigint(child_env, executor):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert "Traceback" not in proc.stderr.read()
+    err = proc.stderr.read()
+    assert "Traceback" not in err and "[DEBUG]" in err

@@ -48,7 +48,11 @@ def build_parser(verbs=VERBS) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # everything from --ros-args on belongs to rclpy (as for any ROS 2 program)
+    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    args = parser.parse_args(argv[:cut])
+    args.ros_args = argv[cut:]
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

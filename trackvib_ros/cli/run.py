@@ -6,7 +6,6 @@ handed to rclpy as it is (``--ros-args --log-level debug``, remappings, enclaves
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 
@@ -18,8 +17,7 @@ def add_parser(sub) -> None:
                    help="namespace of the station's topics (default /trackvib/station)")
     p.add_argument("--executor", choices=["single", "multi", "events"], default="single",
                    help="rclpy executor (single-threaded by default; see README)")
-    p.add_argument("ros_args", nargs=argparse.REMAINDER,
-                   help="--ros-args ... (passed to rclpy)")
+    p.epilog = "Anything from --ros-args on is handed to rclpy (e.g. --ros-args --log-level debug)."
     p.set_defaults(func=run)
 
 
@@ -37,7 +35,7 @@ def run(args) -> int:
         print(f"ALERT [{station}] {alert.severity.name:7s} {alert.kind.value:16s} "
               f"{alert.source}: {alert.reason}", flush=True)
 
-    extra = [a for a in args.ros_args if a != "--"]
+    extra = list(getattr(args, "ros_args", []))
     if extra and extra[0] == "--ros-args":
         extra = extra[1:]
     ros_args = ["--ros-args"] + (["--params-file", args.params] if args.params else []) + extra
