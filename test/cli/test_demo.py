@@ -98,3 +98,21 @@ def test_demo_on_the_kinematic_bag(tmp_path, child_env):
     topics = {m[0] for m in recorded}
     assert "/trackvib/demo_station/alerts" in topics and "/trackvib/demo_station/corrugation" in topics
     assert len(recorded) > 50
+
+
+@pytest.mark.slow
+def test_demo_on_a_bag_with_injected_faults_agrees_live_and_offline(tmp_path, child_env):
+    from trackvib_ros.testing.faulty_bags import inject_faults
+
+    bag = tmp_path / "faulty"
+    inject_faults(BAGS / "metro_tangent_sim", bag, {"nan": 20, "gap": 75, "repeat": 130,
+                                                    "rate": 160, "dead": 200})
+    out = tmp_path / "demo"
+    res = subprocess.run([sys.executable, "-m", "trackvib_ros.cli.main", "demo", str(bag),
+                          "--out", str(out)], capture_output=True, text=True, timeout=600,
+                         env=child_env)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-2000:]
+    assert "live and offline agree" in res.stdout
+    report = json.loads((out / "report.json").read_text())
+    faults = {a["condition"] for a in report["live"]["alerts"] if a["kind"] == "sensor_fault"}
+    assert {"nan", "sequence_gap", "sequence_repeat", "rate_mismatch", "flat_line"} <= faults
