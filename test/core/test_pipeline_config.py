@@ -1,6 +1,7 @@
 """The one configuration schema and the stages' reconfiguration (core.pipeline.config,
 io.params): names, values and layouts checked once, learnt state kept across changes."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -85,3 +86,25 @@ def test_a_run_time_change_keeps_the_learnt_rate():
     odd = blocks(6, rate=2 * FS, start=5)[0]
     kinds = {o.alert.condition for o in stage.feed(odd).observations if o.active}
     assert "rate_mismatch" in kinds                     # before: the change forgot the rate
+
+
+def test_track_yaml_reads_yaml_1_2_floats_and_refuses_bad_shapes(tmp_path):
+    from trackvib_ros.core.track.presets import preset
+    from trackvib_ros.io.tracks import dump_track, load_track
+
+    text = dump_track(preset("metro-tangent-dtvi"))
+    good = tmp_path / "t.yaml"
+    good.write_text(re.sub(r"youngs_modulus_pa: .*", "youngs_modulus_pa: 2.1e11", text))
+    assert load_track(str(good)).rail.youngs_modulus_pa == 2.1e11
+    for body, says in (("1: 2\nrail: {}\n", "unknown track section"),
+                       ("a: &a [1, 2]\n" + "".join(f"b{i}: &b{i} [*a, *a]\n" for i in range(120)),
+                        "alias"),
+                       ("x: " + "[" * 40 + "]" * 40 + "\n", "nested")):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(body)
+        with pytest.raises(ConfigError, match=says):
+            load_track(str(bad))
+    big = tmp_path / "big.yaml"
+    big.write_text("x: 1\n" * 300000)
+    with pytest.raises(ConfigError, match="bytes, more than"):
+        load_track(str(big))
