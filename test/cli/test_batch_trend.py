@@ -129,3 +129,22 @@ def test_station_ids_stay_inside_the_dataset_and_dask_listens_on_loopback(tmp_pa
     site = {f.parent.parent.name for f in files}
     assert len(site) == 1 and ".." not in site.pop()
     assert seen and all(a.startswith("127.0.0.1:") and not a.endswith(":8787") for a in seen)
+
+
+def test_trend_of_a_single_pass_is_strict_json_and_says_what_it_needs(tmp_path, capsys):
+    bag = tmp_path / "one"
+    make_bag(bag, "solo", 0, 40.73e6, seed=3)
+    ds = tmp_path / "ds"
+    assert main(["analyze", str(bag), "--out", str(tmp_path / "out"), "--dataset", str(ds),
+                 "--workers", "0", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["trend", str(ds), "--json"]) == 0
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    rep = json.loads(capsys.readouterr().out, parse_constant=refuse)
+    pad = rep["solo"]["pad_stiffness_n_m"]
+    assert pad["points"] == 1 and pad["slope_per_day"] is None and not pad["detected"]
+    assert main(["trend", str(ds)]) == 0
+    assert "needs 3 passes" in capsys.readouterr().out
