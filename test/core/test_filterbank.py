@@ -69,3 +69,44 @@ def test_bad_input():
     with pytest.raises(ConfigError, match="sample_rate_hz"):
         FilterBank(float("nan"), band_set(10, 100))
     assert np.all(np.isnan(fb.mean_square()))  # nothing settled yet: flagged, not zero
+
+
+@pytest.mark.parametrize("n_channels", [1, 3, 8, 32])
+def test_compiled_and_sosfilt_banks_agree_over_random_blocks(n_channels):
+    """The numba level pass (core.jit, scalar below 8 channels, vectorised from 8) against
+    the sosfilt path, streamed over random block lengths (every decimation phase) across a
+    reset_levels: band mean squares within 1e-9 relative; both paths run in CI."""
+    pytest.importorskip("numba")
+    fs = 25600.0
+    rng = np.random.default_rng(n_channels)
+    x = rng.standard_normal((n_channels, 50000)) * np.geomspace(1, 1e3, n_channels)[:, None]
+    bands = band_set(20, 10000)
+    banks = [FilterBank(fs, bands, n_channels=n_channels, use_jit=j) for j in (True, False)]
+    results = []
+    for bank in banks:
+        r = np.random.default_rng(7)
+        pos, out = 0, []
+        while pos < x.shape[1]:
+            n = int(r.integers(1, 7000))
+            bank.feed(x[:, pos:pos + n])
+            pos += n
+            if len(out) == 0 and pos > 20000:
+                out.append(bank.mean_square())
+                bank.reset_levels()
+        out.append(bank.mean_square())
+        results.append(out)
+    assert banks[0].jit and not banks[1].jit
+    for fast, ref in zip(*results):
+        assert np.isnan(fast).sum() == np.isnan(ref).sum()
+        np.testing.assert_allclose(fast, ref, rtol=1e-9)
+    assert np.all(np.isfinite(results[0][-1]))
+
+
+def test_jit_switch(monkeypatch):
+    """TRACKVIB_JIT=0 selects the numpy paths; asking for the compiled one then is refused."""
+    from trackvib_ros.core import jit
+    monkeypatch.setenv(jit.JIT_ENV, "0")
+    assert not jit.jit_available() and not jit.use_jit(None)
+    assert not FilterBank(25600.0, band_set(20, 10000)).jit
+    with pytest.raises(ConfigError, match="numba"):
+        FilterBank(25600.0, band_set(20, 10000), use_jit=True)

@@ -217,3 +217,33 @@ def test_bad_simulation_inputs_are_refused():
 def test_every_scenario_is_documented():
     for sc in SCENARIOS.values():
         assert len(sc.description) > 60 and sc.speed_kmh > 0
+
+
+def test_compiled_and_numpy_step_loops_give_the_same_pass(metro):
+    """The numba step loop (core.jit) against the numpy one on the convergence test's pass:
+    every 1/3-octave band of every sensor within 1e-6 dB (the issue allows 0.2 dB) and the
+    contact forces within 1e-6 N; both paths run here, so the fallback stays tested."""
+    pytest.importorskip("numba")
+    cfg, model = metro
+    cfg = dataclasses.replace(cfg, noise_asd_m_s2_rthz=0.0)
+    fast, ref = (simulate(cfg, model, jit=j) for j in (True, False))
+    for a, b in zip(fast.accel_m_s2, ref.accel_m_s2):
+        da = (third_octave_db(a, cfg.sample_rate_hz, CENTRES)
+              - third_octave_db(b, cfg.sample_rate_hz, CENTRES))
+        assert np.max(np.abs(da)) < 1e-6, np.round(da, 9)
+    assert np.max(np.abs(fast.contact_force_n - ref.contact_force_n)) < 1e-6
+    assert ref.contact_force_n.std() > 100.0        # the pass really loads the rail
+
+
+def test_point_load_runs_alike_in_both_step_loops():
+    pytest.importorskip("numba")
+    track = preset("crts2-slab")
+    model = build_finite_track(track, 12, 6, 3000.0)
+    x = 6 * track.cell_length_m
+    force = np.zeros(2001)
+    force[:20] = 1e3
+    dof = int(model.rail_w[model.nearest_rail_node(x)])
+    a, b = (integrate(model, [dof], 1 / 25600, 2000, point_loads=(PointLoad(x, force),),
+                      jit=j).sensor_accel_m_s2 for j in (True, False))
+    assert np.abs(a).max() > 0
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * np.abs(b).max())

@@ -31,6 +31,7 @@ import scipy.signal
 
 from .bands import BandSet
 from ..errors import ConfigError, InputError
+from ..jit import use_jit as resolve_jit
 from .spectra import check_finite
 from .standards import iec61260
 
@@ -71,6 +72,25 @@ class GradeResult:
         return min(b.worst_margin_db for b in self.bands)
 
 
+@dataclass
+class _LevelPack:
+    """The bands of one level stacked for the compiled pass (sections zero-padded)."""
+
+    bands: np.ndarray          # band indices
+    sos: np.ndarray            # (bands, max sections, 6)
+    sections: np.ndarray       # used sections per band
+    zi: np.ndarray | None = None
+
+    @classmethod
+    def of(cls, bank: FilterBank, level: int) -> _LevelPack:
+        ks = np.flatnonzero(bank.level_of_band == level)
+        n_sec = np.array([bank.band_sos[k].shape[0] for k in ks], dtype=np.int64)
+        sos = np.zeros((ks.size, int(n_sec.max(initial=1)), 6))
+        for i, k in enumerate(ks):
+            sos[i, :n_sec[i]] = bank.band_sos[k]
+        return cls(ks, sos, n_sec)
+
+
 class FilterBank:
     """Streaming band filters for ``n_channels`` channels at ``sample_rate_hz`` (Hz)."""
 
@@ -78,7 +98,7 @@ class FilterBank:
 
     def __init__(self, sample_rate_hz: float, bands: BandSet, n_channels: int = 1,
                  order: int | None = None, performance_class: int = 1,
-                 mistune: float = 1.0) -> None:
+                 mistune: float = 1.0, use_jit: bool | None = None) -> None:
         if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
             raise ConfigError(f"sample_rate_hz must be finite and > 0, got {sample_rate_hz}")
         if bands.mid_hz[-1] > sample_rate_hz / 2.5 * (1 + 1e-9):
@@ -107,6 +127,8 @@ class FilterBank:
                     break
             self.band_order.append(n)
         self.settle_samples = [self._settle(lvl) for lvl in range(self.n_levels)]
+        self.jit = resolve_jit(use_jit)   # the compiled level pass (sos_numba) or sosfilt
+        self._levels = [_LevelPack.of(self, lvl) for lvl in range(self.n_levels)]
         self._reset_state()
         self.reset_levels()
 
@@ -132,6 +154,9 @@ class FilterBank:
         ch = self.n_channels
         self._band_zi = [np.zeros((s.shape[0], ch, 2)) for s in self.band_sos]
         self._aa_zi = [np.zeros((self.aa_sos.shape[0], ch, 2)) for _ in range(self.n_levels - 1)]
+        for pack in self._levels:       # the compiled path's states, channels innermost
+            pack.zi = np.zeros(pack.sos.shape[:2] + (2, ch))
+        self._aa_zi_c = [np.zeros((self.aa_sos.shape[0], 2, ch)) for _ in range(self.n_levels)]
         self._phase = [0] * (self.n_levels - 1)     # index parity of the next AA output
         self._pending: list[np.ndarray] = []
         self._pending_n = 0
@@ -162,6 +187,15 @@ class FilterBank:
     def _flush(self) -> None:
         if not self._pending:
             return
+        if self.jit:             # gathered straight into (n, channels) for the compiled pass
+            xt = np.empty((self._pending_n, self.n_channels))
+            i = 0
+            for blk in self._pending:
+                xt[i:i + blk.shape[1]] = blk.T
+                i += blk.shape[1]
+            self._pending, self._pending_n = [], 0
+            self._flush_compiled(xt)
+            return
         x = np.concatenate(self._pending, axis=1) if len(self._pending) > 1 else self._pending[0]
         self._pending, self._pending_n = [], 0
         for level in range(self.n_levels):
@@ -180,6 +214,26 @@ class FilterBank:
                 y = y[:, skip:]
                 self._sum_sq[:, k] += np.einsum("ij,ij->i", y, y)
                 self._count[k] += y.shape[1]
+
+    def _flush_compiled(self, xt: np.ndarray) -> None:
+        """The levels in turn on xt (n, channels), each one compiled pass (sos_numba)."""
+        from .sos_numba import level as level_pass
+        for lvl, pack in enumerate(self._levels):
+            n = xt.shape[0]
+            skip = max(0, self.settle_samples[lvl] - self._seen[lvl])
+            self._seen[lvl] += n
+            last = lvl + 1 == self.n_levels
+            start = 0 if last else self._phase[lvl]
+            dec = np.empty((0 if last else len(range(start, n, 2)), self.n_channels))
+            sums = np.zeros((pack.bands.size, self.n_channels))
+            level_pass(xt, pack.sos, pack.sections, pack.zi, skip, sums, self.aa_sos,
+                       self._aa_zi_c[lvl], start, dec)
+            if skip < n:
+                self._sum_sq[:, pack.bands] += sums.T
+                self._count[pack.bands] += n - skip
+            if not last:
+                self._phase[lvl] = (start + n) % 2
+            xt = dec
 
     def _decimate(self, level: int, x: np.ndarray) -> np.ndarray:
         y, self._aa_zi[level] = scipy.signal.sosfilt(self.aa_sos, x, axis=-1,

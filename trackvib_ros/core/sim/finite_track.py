@@ -137,7 +137,7 @@ def build_finite_track(track: Track, n_cells: int, elements_per_bay: int = 6,
         r.shear_coefficient * r.shear_modulus_pa * r.area_m2 * le * le)
     support_x = np.arange(n_cells * bays) * track.support.spacing_m
     return FiniteTrack(track, n_cells * lc, le, rail_w, rail_w + 1, node_x, support_x, labels,
-                       omega, zeta, vec, shear_phi)
+                       omega, zeta, np.ascontiguousarray(vec), shear_phi)   # rows: DOFs
 
 
 def _shift_label(label: str, cell_index: int, cell_length: float, bays: int) -> str:

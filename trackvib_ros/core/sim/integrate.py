@@ -28,6 +28,7 @@ import scipy.linalg
 import scipy.signal
 
 from ..errors import ConfigError
+from ..jit import use_jit
 from .finite_track import FiniteTrack
 from .vehicle import Vehicle, vehicle_matrices
 
@@ -76,10 +77,13 @@ class Run:
 
 def integrate(model: FiniteTrack, sensor_dofs: list[int], dt_s: float, n_steps: int,
               vehicle: Vehicle | None = None, wheel_x0_m=None, speed_m_s: float = 0.0,
-              roughness=None, point_loads: tuple = (), chunk: int = 2048) -> Run:
+              roughness=None, point_loads: tuple = (), chunk: int = 2048,
+              jit: bool | None = None) -> Run:
     """Step the coupled system ``n_steps`` times of ``dt_s``.
 
     ``roughness(wheel_index, x_m, s_m)`` gives the total roughness (m) under each wheel.
+    ``jit``: the compiled step loop (``core.jit``; None = when numba is available) or the
+    numpy one (False); both compute the same steps.
     """
     if not (dt_s > 0 and n_steps >= 1):
         raise ConfigError("dt_s must be > 0 and n_steps >= 1")
@@ -142,55 +146,86 @@ def integrate(model: FiniteTrack, sensor_dofs: list[int], dt_s: float, n_steps: 
     out_a[:, 0] = sens @ (f - w2 * x[0])
 
     if nw:
-        phi16 = np.empty((4 * nw, nm))            # mode shapes at the DOFs of each wheel's element
-        current = np.full(nw, -1)
         gmat = _element_flexibilities(model, g1[0])
+    else:                       # no vehicle: empty arrays of the kernels' shapes
+        vphi = vg0 = vg1 = np.zeros((0, 0))
+        wd = np.zeros(0, np.int64)
+        xv, u, w_static, ch = np.zeros(0), np.zeros(0), np.zeros(0), 0.0
+    steps = _steps_kernel() if use_jit(jit) else _steps_numpy
     for c0 in range(1, n_steps + 1, chunk):
         c1 = min(c0 + chunk, n_steps + 1)
-        hist = np.empty((c1 - c0, 2, nm))
-        hist_f = np.empty((c1 - c0, nm))
-        fe = (load_f[:, c0:c1].T @ load_rows) if point_loads else None   # (steps, nm)
+        n = c1 - c0
+        acc = np.empty((n, sens.shape[0]))
+        fh = np.empty((n, nw))
+        fe = (load_f[:, c0:c1].T @ load_rows) if point_loads else np.zeros((0, nm))
         if nw:
             dofs, shape = model.rail_shape(xw[:, c0:c1].T)                # (steps, nw, 4)
             elem = _element(model, dofs)
-            moved = np.any(elem != np.vstack([current[None, :], elem[:-1]]), axis=1).tolist()
-            nb = np.zeros((c1 - c0, nw, 4 * nw))
-            for j in range(nw):
-                nb[:, j, 4 * j:4 * j + 4] = shape[:, j]
-            nbt = np.ascontiguousarray(nb.transpose(0, 2, 1))
-            s_all = (np.einsum("kji,kjil,kjl->kj", shape, gmat[elem], shape) - hv).tolist()
-            dr_all = (zc[None, :] + rough[:, c0:c1].T).tolist()
-            fh = np.empty((c1 - c0, nw))
-        for k in range(c1 - c0):
-            xp = p0 * x[0] + p1 * x[1] + g0 * f
-            if nw:
-                if moved[k]:       # a wheel entered a new element: gather its mode shapes
-                    for j in np.flatnonzero(elem[k] != current):  # type: ignore[assignment]
-                        phi16[4 * j:4 * j + 4] = model.phi[dofs[k, j]]
-                        current[j] = elem[k, j]
-                if fe is not None:
-                    xp += g1 * fe[k]
-                xvp = vphi @ xv + vg0 @ u
-                dd = (xvp[wd] - nb[k] @ (phi16 @ xp[0])).tolist()
-                forces = [_hertz(d0 + d1, s_, ch) for d0, d1, s_ in
-                          zip(dd, dr_all[k], s_all[k])]
-                fh[k] = forces
-                u = fh[k] - w_static
-                xv = xvp + vg1 @ u
-                f = (nbt[k] @ fh[k]) @ phi16
-                x = xp + g1 * f
-                if fe is not None:
-                    f = f + fe[k]
-            else:
-                f = fe[k]
-                x = xp + g1 * f
-            hist[k] = x
-            hist_f[k] = f
+            s_k = np.einsum("kji,kjil,kjl->kj", shape, gmat[elem], shape) - hv
+            dr_k = zc[None, :] + rough[:, c0:c1].T
+        else:
+            dofs, shape = np.zeros((n, 0, 4), np.int64), np.zeros((n, 0, 4))
+            s_k = dr_k = np.zeros((n, 0))
+        steps(p0, p1, g0, g1, x, f, model.phi, np.ascontiguousarray(dofs, np.int64),
+              np.ascontiguousarray(shape), np.ascontiguousarray(dr_k),
+              np.ascontiguousarray(s_k), w_static, ch, vphi, vg0, vg1,
+              np.asarray(wd, np.int64), xv, u, fe, sens, two_zw, w2, acc, fh)
         if nw:
             out_f[:, c0:c1] = fh.T
             lost += (fh <= 0).sum(axis=0)
-        out_a[:, c0:c1] = ((hist_f - two_zw * hist[:, 1] - w2 * hist[:, 0]) @ sens.T).T
+        out_a[:, c0:c1] = acc.T
     return Run(dt_s, out_a, out_f, xw, lost, {"modes": nm})
+
+
+def _steps_numpy(p0, p1, g0, g1, x, f, phi, dofs, shape, dr, s, w_static, ch, vphi, vg0,
+                 vg1, wd, xv, u, fe, sens, two_zw, w2, acc, fh) -> None:
+    """Advance ``acc.shape[0]`` steps; x, f, xv, u are updated in place (the numpy path).
+
+    ``acc[k]``: the sensors' acceleration sens @ (f - 2 zeta omega q' - omega^2 q) after
+    step k; ``fh[k]``: the contact forces.
+
+    Per step: modal propagation X+ = P0 X[0] + P1 X[1] + G0 f (+ G1 f_ext), the vehicle's
+    free step, the rail under each wheel (mode shapes of the wheel's element, Hermite
+    weights ``shape``), the Hertz solve, then the new modal force and X+ += G1 f.
+    ``steps_numba.steps`` is the same loop compiled.
+    """
+    nw, nm = w_static.shape[0], x.shape[1]
+    has_fe = fe.shape[0] > 0
+    phi16 = np.zeros((4 * nw, nm))            # mode shapes at the DOFs of each wheel's element
+    nb = np.zeros((nw, 4 * nw))
+    xs, fs, xvs, us = x.copy(), f.copy(), xv.copy(), u.copy()
+    hist = np.empty((acc.shape[0], 2, nm))
+    hist_f = np.empty((acc.shape[0], nm))
+    for k in range(acc.shape[0]):
+        xp = p0 * xs[0] + p1 * xs[1] + g0 * fs
+        if nw:
+            if has_fe:
+                xp += g1 * fe[k]
+            if k == 0 or np.any(dofs[k] != dofs[k - 1]):   # a wheel entered a new element
+                phi16[:] = phi[dofs[k].ravel()]
+            for j in range(nw):
+                nb[j, 4 * j:4 * j + 4] = shape[k, j]
+            xvp = vphi @ xvs + vg0 @ us
+            dd = (xvp[wd] - nb @ (phi16 @ xp[0]) + dr[k]).tolist()
+            fh[k] = [_hertz(d, s_, ch) for d, s_ in zip(dd, s[k].tolist())]
+            us = fh[k] - w_static
+            xvs = xvp + vg1 @ us
+            fs = (fh[k] @ nb) @ phi16
+            xs = xp + g1 * fs
+            if has_fe:
+                fs = fs + fe[k]
+        else:
+            fs = fe[k] if has_fe else np.zeros(nm)
+            xs = xp + g1 * fs
+        hist[k] = xs
+        hist_f[k] = fs
+    x[:], f[:], xv[:], u[:] = xs, fs, xvs, us
+    acc[:] = (hist_f - two_zw * hist[:, 1] - w2 * hist[:, 0]) @ sens.T
+
+
+def _steps_kernel():
+    from .steps_numba import steps
+    return steps
 
 
 def _element(model: FiniteTrack, dofs: np.ndarray) -> np.ndarray:

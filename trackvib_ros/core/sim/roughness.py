@@ -71,13 +71,29 @@ class RandomRoughness:
         self.amp = np.asarray(amplitudes_m, float)
         self.theta = np.random.default_rng(seed).uniform(0, 2 * np.pi, self.omega.size)
 
+    GRID_BLOCK = 256
+
     def __call__(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, float)
+        if x.ndim == 1 and x.size >= 4 * self.GRID_BLOCK and _uniform(x):
+            return self._on_grid(x[0], (x[-1] - x[0]) / (x.size - 1), x.size)
         out = np.zeros(x.shape)
         for chunk in range(0, self.omega.size, 64):
             sl = slice(chunk, chunk + 64)
             out += np.cos(np.multiply.outer(x, self.omega[sl]) + self.theta[sl]) @ self.amp[sl]
         return out
+
+    def _on_grid(self, x0: float, dx: float, n: int) -> np.ndarray:
+        """The same sum at x0 + k dx (the simulator's wheel paths) without a cosine per
+        sample: with k = q B + p, exp(i Omega x_k) = exp(i Omega (x0 + q B dx)) exp(i Omega p dx),
+        so r = Re(E_q diag(A exp(i theta)) E_p^T), one complex matrix product (exact to
+        rounding; about 50x fewer transcendental calls at B = 256)."""
+        b = self.GRID_BLOCK
+        nq = -(-n // b)
+        coef = self.amp * np.exp(1j * self.theta)
+        e_q = np.exp(1j * np.multiply.outer(x0 + b * dx * np.arange(nq), self.omega))
+        e_p = np.exp(1j * np.multiply.outer(dx * np.arange(b), self.omega))
+        return ((e_q * coef) @ e_p.T).real.ravel()[:n]
 
     @property
     def rms_m(self) -> float:
@@ -137,6 +153,12 @@ class Polygon:
 
     def __call__(self, s: np.ndarray, diameter_m: float) -> np.ndarray:
         return self.amplitude_m * np.cos(2 * self.order * np.asarray(s) / diameter_m)
+
+
+def _uniform(x: np.ndarray) -> bool:
+    """Equally spaced to 1e-9 of the step (and increasing)."""
+    d = np.diff(x)
+    return bool(d[0] > 0 and np.all(np.abs(d - d[0]) <= 1e-9 * d[0]))
 
 
 def _taper(x: np.ndarray, start: float, end: float, width: float) -> np.ndarray:

@@ -127,8 +127,13 @@ def channel_of(sensor: Sensor, station_m: float, spacing_m: float) -> Channel:
                    full_scale_m_s2=sensor.full_scale_m_s2)
 
 
-def simulate(cfg: SimConfig, model: FiniteTrack | None = None) -> SimResult:
-    """Run one pass; ``model`` may be given to reuse a built track model of the same size."""
+def simulate(cfg: SimConfig, model: FiniteTrack | None = None,
+             jit: bool | None = None) -> SimResult:
+    """Run one pass; ``model`` may be given to reuse a built track model of the same size.
+
+    ``jit``: the compiled step loop or the numpy one (``integrate``); None = compiled when
+    numba is available.
+    """
     if not cfg.sensors:
         raise ConfigError("give at least one sensor")
     lay = layout(cfg)
@@ -153,7 +158,7 @@ def simulate(cfg: SimConfig, model: FiniteTrack | None = None) -> SimResult:
         return r
 
     run: Run = integrate(model, dofs, 1.0 / fs_int, n_out * sub, cfg.vehicle,
-                         lay["wheel_x0_m"], cfg.speed_m_s, roughness)
+                         lay["wheel_x0_m"], cfg.speed_m_s, roughness, jit=jit)
     accel = decimate(run.sensor_accel_m_s2, sub)[:, :n_out]
     force = decimate(run.contact_force_n, sub)[:, :n_out]
     if cfg.noise_asd_m_s2_rthz > 0:
