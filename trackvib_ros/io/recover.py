@@ -87,9 +87,12 @@ def _chunk_records(data: bytes) -> list:
     return out
 
 
-def _records(f: Path, stop: list, integrity: ChunkIntegrity | None = None):
+def _records(f: Path, stop: list, integrity: ChunkIntegrity | None = None,
+             open_chunks: bool = True):
     """Every complete record of the MCAP file ``f`` with chunks opened; a chunk failing its
-    CRC is left out (and noted in ``integrity``); where reading stopped goes to ``stop``."""
+    CRC is left out (and noted in ``integrity``); where reading stopped goes to ``stop``.
+    ``open_chunks=False`` (the integrity check alone): chunks are decompressed and their
+    CRC checked, but their records are parsed only to count the messages of a bad one."""
     with open(f, "rb") as fh:
         try:
             reader = StreamReader(fh, skip_magic=False, emit_chunks=True)
@@ -105,13 +108,14 @@ def _records(f: Path, stop: list, integrity: ChunkIntegrity | None = None):
                     integrity.with_crc += rec.uncompressed_crc != 0
                 try:
                     data = _decompress(rec)
-                    inner = _chunk_records(data)
+                    crc_ok = not rec.uncompressed_crc or zlib.crc32(data) == rec.uncompressed_crc
+                    inner = _chunk_records(data) if open_chunks or not crc_ok else []
                 except Exception:   # noqa: BLE001 - a chunk that does not decompress
                     if integrity is not None:
                         integrity.corrupt.append((start, end, "?"))
                     start = end
                     continue
-                if rec.uncompressed_crc and zlib.crc32(data) != rec.uncompressed_crc:
+                if not crc_ok:
                     if integrity is not None:
                         integrity.corrupt.append(
                             (start, end, sum(isinstance(r, Message) for r in inner)))
@@ -158,7 +162,7 @@ def check_integrity(src: str | Path) -> list[ChunkIntegrity]:
     out = []
     for f in _mcap_files(Path(src)):
         report = ChunkIntegrity(str(f))
-        for _ in _records(f, [], report):
+        for _ in _records(f, [], report, open_chunks=False):
             pass
         out.append(report)
     return out

@@ -76,8 +76,7 @@ class FaultMonitor:
         self.blocks_seen += 1
         self._stream(block, v)
         if not v.reject_block:
-            for c, ch in enumerate(block.channels):
-                self._channel(block, c, ch, v)
+            self._channels_of(block, v)
         for f in v.faults:
             self.counts[f.kind.value] += 1
         if v.reject_block:
@@ -140,24 +139,36 @@ class FaultMonitor:
         # after a block at the wrong rate its duration is unknown: skip one stamp check
         self._expected_stamp_ns = None if v.reject_block else b.end_stamp_ns
 
-    def _channel(self, b: Block, c: int, ch, v: Verdict) -> None:
-        x = b.samples[c]
+    def _channels_of(self, b: Block, v: Verdict) -> None:
+        """Every channel's statistics in one pass over the block, then the rules per channel."""
+        x = b.samples
+        ax = np.abs(x)
+        with np.errstate(invalid="ignore"):
+            peaks = ax.max(axis=1)
+            stds = x.std(axis=1)
+        bad = x.shape[1] - np.count_nonzero(np.isfinite(x), axis=1)
+        at_peak = np.count_nonzero(ax == peaks[:, None], axis=1)
+        for c, ch in enumerate(b.channels):
+            self._channel(b, ch, ax[c], int(bad[c]), float(peaks[c]), float(stds[c]),
+                          int(at_peak[c]), v)
+
+    def _channel(self, b: Block, ch, ax: np.ndarray, bad: int, peak: float, std: float,
+                 at_peak: int, v: Verdict) -> None:
+        """The rules of one channel; ax = |samples|, peak its maximum, std the samples'
+        standard deviation, at_peak the number of samples at the peak."""
         cfg = self.config
-        bad = x.size - int(np.count_nonzero(np.isfinite(x)))
         if bad:
-            self._add(v, "nan", ch.id, bad, 0, f"{bad} of {x.size} samples are NaN or infinite")
+            self._add(v, "nan", ch.id, bad, 0,
+                      f"{bad} of {ax.size} samples are NaN or infinite")
             return
-        peak = float(np.max(np.abs(x)))
         if ch.full_scale_m_s2 > 0 and peak >= cfg.clip_fraction * ch.full_scale_m_s2:
-            n = int(np.count_nonzero(np.abs(x) >= cfg.clip_fraction * ch.full_scale_m_s2))
+            n = int(np.count_nonzero(ax >= cfg.clip_fraction * ch.full_scale_m_s2))
             self._add(v, "clipping", ch.id, peak, ch.full_scale_m_s2,
                       f"{n} samples at or beyond {cfg.clip_fraction:.0%} of the "
                       f"{ch.full_scale_m_s2:g} m/s^2 range")
-        elif peak > 0 and np.count_nonzero(np.abs(x) == peak) >= cfg.plateau_samples and \
-                np.std(x) > cfg.flat_std_m_s2:
+        elif peak > 0 and at_peak >= cfg.plateau_samples and std > cfg.flat_std_m_s2:
             self._add(v, "clipping", ch.id, peak, peak,
-                      f"{np.count_nonzero(np.abs(x) == peak)} samples stuck at {peak:g} m/s^2")
-        std = float(np.std(x))
+                      f"{at_peak} samples stuck at {peak:g} m/s^2")
         t_end = (b.end_stamp_ns) * 1e-9
         if std < cfg.flat_std_m_s2:
             since = self._flat_since.setdefault(ch.id, b.stamp_ns * 1e-9)

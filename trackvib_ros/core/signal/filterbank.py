@@ -41,6 +41,9 @@ AA_RIPPLE_DB = 0.01
 AA_STOP_DB = 80.0
 SETTLE_DB = 60.0
 AUTO_ORDERS = (3, 4, 5, 6)   # order=None: the lowest that meets the class, band by band
+DESIGN_CACHE_SIZE = 32       # designs kept (rate x bands x order x class x mistuning)
+_DESIGNS: dict = {}
+_GRADES: dict = {}
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,27 @@ class FilterBank:
         self.bands = bands
         self.n_channels = n_channels
         self.order = order
+        self._design_key = (self.sample_rate_hz, tuple(np.round(bands.mid_hz, 9)),
+                            bands.bands_per_octave, order, performance_class, mistune)
+        design = _DESIGNS.get(self._design_key)
+        if design is None:
+            design = self._design(order, performance_class, mistune)
+            _DESIGNS[self._design_key] = design
+            while len(_DESIGNS) > DESIGN_CACHE_SIZE:
+                _DESIGNS.pop(next(iter(_DESIGNS)))
+        (self.level_of_band, self.n_levels, self.aa_sos, self.band_sos, self.band_order,
+         self.settle_samples) = design
+        self.jit = resolve_jit(use_jit)   # the compiled level pass (sos_numba) or sosfilt
+        self._levels = [_LevelPack.of(self, lvl) for lvl in range(self.n_levels)]
+        self._reset_state()
+        self.reset_levels()
+
+    # --- design -----------------------------------------------------------------------
+    def _design(self, order, performance_class, mistune) -> tuple:
+        """Levels, anti-alias and band sections, orders and settling samples (cached per
+        rate, bands, order, class and mistuning in ``_DESIGNS``: a station whose channel set
+        changes rebuilds its bank without designing and grading it again)."""
+        bands = self.bands
         self.level_of_band = np.array([self._level_for(f) for f in bands.mid_hz])
         self.n_levels = int(self.level_of_band.max()) + 1
         self.aa_sos = scipy.signal.iirdesign(
@@ -127,12 +151,9 @@ class FilterBank:
                     break
             self.band_order.append(n)
         self.settle_samples = [self._settle(lvl) for lvl in range(self.n_levels)]
-        self.jit = resolve_jit(use_jit)   # the compiled level pass (sos_numba) or sosfilt
-        self._levels = [_LevelPack.of(self, lvl) for lvl in range(self.n_levels)]
-        self._reset_state()
-        self.reset_levels()
+        return (self.level_of_band, self.n_levels, self.aa_sos, tuple(self.band_sos),
+                tuple(self.band_order), tuple(self.settle_samples))
 
-    # --- design -----------------------------------------------------------------------
     def _level_for(self, mid_hz: float) -> int:
         level = 0
         while mid_hz <= self.level_rate_hz(level) / 10 * (1 + 1e-9):
@@ -267,9 +288,17 @@ class FilterBank:
         return mag * np.abs(h)
 
     def grade(self, performance_class: int = 1) -> GradeResult:
-        """Worst margin of every band to the IEC 61260-1 class limits (Table 1)."""
-        return GradeResult(performance_class, tuple(
-            self._grade_band(k, performance_class) for k in range(len(self.bands))))
+        """Worst margin of every band to the IEC 61260-1 class limits (Table 1); cached
+        with the design."""
+        key = (self._design_key, performance_class)
+        result = _GRADES.get(key)
+        if result is None:
+            result = GradeResult(performance_class, tuple(
+                self._grade_band(k, performance_class) for k in range(len(self.bands))))
+            _GRADES[key] = result
+            while len(_GRADES) > DESIGN_CACHE_SIZE:
+                _GRADES.pop(next(iter(_GRADES)))
+        return result
 
     def _grade_band(self, k: int, performance_class: int) -> BandGrade:
         omega, lo, hi = iec61260.acceptance_limits(self.bands.bands_per_octave,

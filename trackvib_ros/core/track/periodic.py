@@ -47,12 +47,32 @@ class BoundingFrequency:
     mode_type: str      # rail_on_pad, pinned_pinned, sleeper, damper, second_beam, rail_bending
 
 
-@dataclass(frozen=True)
 class PeriodicResult:
-    bounding: tuple[BoundingFrequency, ...]
-    pass_bands_hz: tuple[tuple[float, float], ...]
-    stop_bands_hz: tuple[tuple[float, float], ...]
-    fmax_hz: float
+    """Bounding frequencies (mu = 0, pi) of the cell, with its pass and stop bands computed
+    on first use: the bands need the whole dispersion (``n_mu`` eigenproblems), the
+    bounding frequencies two, and a refit of the twin needs only the latter (issue 20)."""
+
+    def __init__(self, bounding: tuple[BoundingFrequency, ...], fmax_hz: float,
+                 cell: Cell | None = None, n_mu: int = 41,
+                 bands: tuple[tuple, tuple] | None = None) -> None:
+        self.bounding = bounding
+        self.fmax_hz = fmax_hz
+        self._cell, self._n_mu, self._bands = cell, n_mu, bands
+
+    def _pass_stop(self) -> tuple[tuple, tuple]:
+        if self._bands is None:
+            with single_blas_thread():
+                self._bands = _pass_stop_bands(self._cell, self.fmax_hz, self._n_mu)
+            self._cell = None
+        return self._bands
+
+    @property
+    def pass_bands_hz(self) -> tuple[tuple[float, float], ...]:
+        return self._pass_stop()[0]
+
+    @property
+    def stop_bands_hz(self) -> tuple[tuple[float, float], ...]:
+        return self._pass_stop()[1]
 
     @property
     def bounding_frequencies_hz(self) -> list[float]:
@@ -115,6 +135,12 @@ def _analyse(track, fmax_hz, elements_per_bay, n_mu) -> PeriodicResult:
                 bounding.append(BoundingFrequency(float(f), mu,
                                                   classify_mode(cell, s, 2 * np.pi * f, mu)))
     bounding.sort(key=lambda b: b.frequency_hz)
+    return PeriodicResult(tuple(bounding), fmax_hz, cell, n_mu)
+
+
+def _pass_stop_bands(cell: Cell, fmax_hz: float, n_mu: int) -> tuple[tuple, tuple]:
+    """Pass bands (the ranges the dispersion branches sweep over mu in [0, pi]) and the
+    stop bands between them, up to ``fmax_hz``."""
     branches = np.array([floquet_frequencies(cell, mu)[0]
                          for mu in np.linspace(0, np.pi, n_mu)])      # (mu, branch)
     bands = [(float(b.min()), float(b.max())) for b in branches.T if b.min() <= fmax_hz]
@@ -126,7 +152,7 @@ def _analyse(track, fmax_hz, elements_per_bay, n_mu) -> PeriodicResult:
         last = max(last, hi)
     if last < fmax_hz:
         stops.append((last, fmax_hz))
-    return PeriodicResult(tuple(bounding), tuple(passes), tuple(stops), fmax_hz)
+    return tuple(passes), tuple(stops)
 
 
 def dispersion(track: Track, n_mu: int = 61, elements_per_bay: int | None = None):
