@@ -139,7 +139,7 @@ class FilterBank:
         self.aa_sos = scipy.signal.iirdesign(
             2 * AA_PASS_FRACTION, 2 * AA_STOP_FRACTION, AA_RIPPLE_DB, AA_STOP_DB,
             ftype="ellip", output="sos")
-        self.band_sos: list = []
+        self.band_sos = []  # type: ignore[assignment]
         self.band_order = []
         for k, (f, lvl) in enumerate(zip(bands.mid_hz, self.level_of_band)):
             lo, hi = iec61260.band_edges_hz(f * mistune, bands.bands_per_octave)
