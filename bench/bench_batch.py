@@ -44,7 +44,7 @@ def run(quick: bool) -> list[Row]:
         t0 = time.perf_counter()
         run_batch(bags, tmp / "serial", workers=0)
         serial = n / (time.perf_counter() - t0) * 60
-        rows = []
+        rows: list[Row] = []
         from dask.distributed import Client, LocalCluster
         for w in (1, 2):
             with LocalCluster(**LOCAL_CLUSTER, n_workers=w) as cluster, \
@@ -54,9 +54,11 @@ def run(quick: bool) -> list[Row]:
                 res = run_batch(bags, tmp / f"dask{w}", client=client).bags
                 rate = n / (time.perf_counter() - t0) * 60
             ok = sum(r["status"] == "analysed" for r in res)
+            note = "" if w == 1 else (f"x{rate / rows[0].value:.2f} of 1 worker "
+                                      f"(target >= {0.8 * w:.1f} = 0.8 N)")
             rows.append(Row("batch", f"analyze --dataset, {n} bags of 40 s, {w} Dask "
                             f"worker(s), {ok} analysed", rate, "bags/min",
-                            "serial, in one process", serial))
+                            "serial, in one process", serial, note=note))
         return rows
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -35,6 +36,21 @@ def _rss_kb(pid: int) -> int:
         if line.startswith("VmRSS:"):
             return int(line.split()[1])
     return -1
+
+
+def _sequence_of(raw: bytes) -> int:
+    """``sequence`` of a serialised AccelerationBlock (CDR, XCDR1): after the 4-byte
+    encapsulation, header.stamp (2 x 4 bytes), header.frame_id and station_id (each a
+    uint32 length, the bytes with their NUL, 4-byte aligned), then the uint64 at 8-byte
+    alignment (relative to the end of the encapsulation)."""
+    endian = "<" if raw[1] == 1 else ">"
+    pos = 8
+    for _ in range(2):                                     # frame_id, station_id
+        pos = (pos + 3) & ~3
+        (n,) = struct.unpack_from(endian + "I", raw, 4 + pos)
+        pos += 4 + n
+    pos = (pos + 7) & ~7
+    return struct.unpack_from(endian + "Q", raw, 4 + pos)[0]
 
 
 def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single",
@@ -75,8 +91,11 @@ def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single",
     node = rclpy.create_node("bench_source", context=ctx)
     seqs, reports, published = [], [], {}
     pub = node.create_publisher(AccelerationBlock, f"{ns}/accel", stream_qos(200))
+    # raw: the loss count reads only the sequence number, so this process does not spend a
+    # core deserialising 64-channel blocks (that CPU contention showed in the latency)
     node.create_subscription(AccelerationBlock, f"{ns}/blocks",
-                             lambda m: seqs.append(m.sequence), stream_qos(200))
+                             lambda raw: seqs.append(_sequence_of(raw)), stream_qos(200),
+                             raw=True)
     node.create_subscription(CorrugationReport, f"{ns}/corrugation",
                              lambda m: reports.append((time.monotonic(), stamp_to_ns(m.header.stamp))),
                              events_qos())

@@ -50,7 +50,28 @@ def _enum(kind, value: int, field: str):
         raise InputError(f"{field}: unknown value {value}") from None
 
 
+CHANNEL_CACHE_SIZE = 4096
+_CHANNELS: dict[tuple, Channel] = {}
+
+
 def channel_from_msg(info) -> Channel:
+    """The Channel of a ChannelInfo (rclpy or rosbags message); an unknown location or axis
+    raises InputError. Decoded channels are remembered by their field values: a station
+    sends the same channel list in every block, and decoding it anew was a fifth of the
+    live suite's CPU at 64 channels (issue 20)."""
+    off = info.offset_from_support_m
+    key = (info.id, info.location, info.axis, info.position_m,
+           off if off == off else None, info.full_scale_m_s2)      # NaN != NaN: as None
+    ch = _CHANNELS.get(key)
+    if ch is None:
+        ch = _decode_channel(info)
+        if len(_CHANNELS) >= CHANNEL_CACHE_SIZE:
+            _CHANNELS.clear()
+        _CHANNELS[key] = ch
+    return ch
+
+
+def _decode_channel(info) -> Channel:
     return Channel(
         id=str(info.id),
         location=_enum(Location, info.location, f"channel {info.id!r} location"),

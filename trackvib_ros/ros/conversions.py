@@ -30,8 +30,8 @@ from ..core.pipeline.twin import ModelState, ParameterValue
 from ..core.signal.levels import A0_M_S2, REFERENCE_UNIT
 from ..core.signal.spectra import WelchConfig
 from ..core.track.resonances import Resonance
-from ..io.messages import (block_fields, block_from_msg, channel_fields, float32_view,
-                           ns_to_sec_nanosec, stamp_to_ns)
+from ..io.messages import (CHANNEL_CACHE_SIZE, block_fields, block_from_msg, channel_fields,
+                           float32_view, ns_to_sec_nanosec, stamp_to_ns)
 
 __all__ = ["block_from_msg", "block_to_msg", "float32_array", "float64_array", "ns_to_time",
            "header", "alert_to_msg", "observation_from_msg", "spectral_msgs", "pass_msgs",
@@ -67,10 +67,24 @@ def header(stamp_ns: int, frame_id: str = "") -> Header:
     return Header(stamp=ns_to_time(stamp_ns), frame_id=frame_id)
 
 
+_CHANNEL_INFOS: dict = {}
+
+
+def _channel_info(channel) -> ChannelInfo:
+    """The ChannelInfo of a Channel, built once per channel (messages are serialised when
+    published and never changed afterwards, so one instance serves every block)."""
+    info = _CHANNEL_INFOS.get(channel)
+    if info is None:
+        if len(_CHANNEL_INFOS) >= CHANNEL_CACHE_SIZE:
+            _CHANNEL_INFOS.clear()
+        info = _CHANNEL_INFOS[channel] = ChannelInfo(**channel_fields(channel))
+    return info
+
+
 def block_to_msg(block: Block, frame_id: str = "") -> AccelerationBlock:
     """An rclpy AccelerationBlock holding ``block`` (samples channel-major, float32)."""
     msg = AccelerationBlock(header=header(block.stamp_ns, frame_id), **block_fields(block))
-    msg.channels = [ChannelInfo(**channel_fields(c)) for c in block.channels]
+    msg.channels = [_channel_info(c) for c in block.channels]
     msg.samples_m_s2 = float32_array(block.samples)
     return msg
 

@@ -40,9 +40,15 @@ class CompletedPass:
     detection: PassBy
 
 
+#: Data between two searches of the envelope, s. A search costs well under a millisecond
+#: (it reads the reference channel's envelope only), and it bounds how long a finished
+#: pass waits beyond ``merge_gap_s`` (issue 20: pass end to report under 1 s).
+CHECK_EVERY_S = 0.1
+
+
 class PassStream:
     def __init__(self, config: PassbyConfig = PassbyConfig(), max_buffer_s: float = 90.0,
-                 check_every_s: float = 0.5, stamp_tolerance_s: float = 0.002,
+                 check_every_s: float = CHECK_EVERY_S, stamp_tolerance_s: float = 0.002,
                  reference: int = 0) -> None:
         self.config = config
         self.max_buffer_s = max_buffer_s
@@ -135,7 +141,7 @@ class PassStream:
         to_ns = lambda s: self._t0_ns + int(round((s + offset_s) * 1e9))   # noqa: E731
         cp = CompletedPass(self.next_pass_id, to_ns(p.start_s), to_ns(p.end_s),
                            tuple(to_ns(t) for t in p.axle_times_s), self._fs, tuple(common),
-                           np.concatenate(parts, axis=1).astype(np.float64), p)
+                           np.concatenate(parts, axis=1), p)
         self.next_pass_id += 1
         return cp
 
