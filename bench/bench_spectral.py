@@ -50,12 +50,13 @@ def run(quick: bool) -> list[Row]:
         b = measure(lambda: scipy.signal.welch(x32, FS, nperseg=4096), repeats=3 if quick else 7)
         rows.append(Row("spectral", f"streaming PSD + 1/3-oct, float32 blocks, {n_ch} ch",
                         a.rate(x.size) / 1e6, "Msamples/s/core", "scipy.signal.welch (float32)",
-                        b.rate(x.size) / 1e6))
+                        b.rate(x.size) / 1e6, note="target x3 at 32 ch"))
         ceil = measure(lambda: _bare_rfft(x32, 4096), repeats=3 if quick else 7)
         rows.append(Row("spectral", f"streaming PSD + 1/3-oct, float32 blocks, {n_ch} ch",
                         a.rate(x.size) / 1e6, "Msamples/s/core",
                         "ceiling: bare batched scipy.fft.rfft of the same segments",
-                        ceil.rate(x.size) / 1e6, note="ratio = fraction of the ceiling reached"))
+                        ceil.rate(x.size) / 1e6,
+                        note="ratio = fraction of the ceiling reached; target 0.6 at 32 ch"))
 
         def ours_psd():
             est = StreamingWelch(cfg, n_ch)
@@ -81,19 +82,29 @@ def run(quick: bool) -> list[Row]:
 
         c = measure(ours_bank, repeats=2 if quick else 5)
         bare = measure(lambda: _bare_cascade(fb, x), repeats=2 if quick else 5)
-        rows.append(Row("spectral", f"filter bank 31 bands (class 1), {n_ch} ch",
-                        c.rate(x.size) / 1e6, "Msamples/s/core",
-                        "ceiling: bare sosfilt cascade of the same sections",
-                        bare.rate(x.size) / 1e6, note="ratio = fraction of the ceiling reached"))
+        fb_numpy = FilterBank(FS, bands, n_channels=n_ch, use_jit=False)
+
+        def numpy_bank():
+            for blk in np.array_split(x, max(1, x.shape[1] // 2560), axis=1):
+                fb_numpy.feed(blk)
+            fb_numpy.mean_square()
+
+        npb = measure(numpy_bank, repeats=2 if quick else 5)
+        case = f"filter bank 31 bands (class 1), {n_ch} ch" + (
+            ", compiled level pass" if fb.jit else ", numpy path (numba missing)")
+        rows.append(Row("spectral", case, c.rate(x.size) / 1e6, "Msamples/s/core",
+                        "bare scipy sosfilt cascade of the same sections",
+                        bare.rate(x.size) / 1e6,
+                        note="the numpy path's ceiling; target >= 25 Msamples/s at 32 ch"))
+        rows.append(Row("spectral", case, c.rate(x.size) / 1e6, "Msamples/s/core",
+                        "the bank's numpy path (sosfilt)", npb.rate(x.size) / 1e6))
         pob = _pyoctaveband(x, quick)
-        rows.append(Row("spectral", f"filter bank 31 bands (class 1), {n_ch} ch",
-                        c.rate(x.size) / 1e6, "Msamples/s/core", "PyOctaveBand 2.0",
-                        pob))
+        rows.append(Row("spectral", case, c.rate(x.size) / 1e6, "Msamples/s/core",
+                        "PyOctaveBand 2.0", pob))
         ac = _acoustics(n_ch, seconds, quick)
         if ac == ac:
-            rows.append(Row("spectral", f"filter bank 31 bands (class 1), {n_ch} ch",
-                            c.rate(x.size) / 1e6, "Msamples/s/core", "python-acoustics 0.2.6",
-                            ac))
+            rows.append(Row("spectral", case, c.rate(x.size) / 1e6, "Msamples/s/core",
+                            "python-acoustics 0.2.6", ac))
     return rows
 
 
