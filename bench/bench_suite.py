@@ -151,23 +151,29 @@ def run_config(n_ch: int, fs: float, seconds: float, executor: str = "single",
 
 
 def run(quick: bool) -> list[Row]:
-    configs = [(32, 25600.0)] if quick else [
-        tuple(map(float, c.split("@"))) for c in os.environ.get(
-            "TRACKVIB_BENCH_SUITE", "8@25600,16@25600,32@25600,64@25600,16@51200,32@51200,"
-            "64@51200").split(",")]
+    # N@FS[:EXECUTOR]; the issue 20 target case (64 ch x 51.2 kHz) with both executors
+    spec = "32@25600" if quick else os.environ.get(
+        "TRACKVIB_BENCH_SUITE", "8@25600,16@25600,32@25600,64@25600,16@51200,32@51200,"
+        "64@51200,64@51200:events")
+    default_executor = os.environ.get("TRACKVIB_BENCH_EXECUTOR", "single")
+    configs = []
+    for c in spec.split(","):
+        size, _, ex = c.partition(":")
+        n, fs = size.split("@")
+        configs.append((int(n), float(fs), ex or default_executor))
     seconds = 12.0 if quick else float(os.environ.get("TRACKVIB_BENCH_SUITE_S", "60"))
-    executor = os.environ.get("TRACKVIB_BENCH_EXECUTOR", "single")
     rows = []
-    for n_ch, fs in configs:
-        n_ch = int(n_ch)
+    for n_ch, fs, executor in configs:
         r = run_config(n_ch, fs, seconds, executor)
         case = (f"suite {n_ch} ch x {fs / 1000:g} kHz, {r['block_s']:g} s blocks, {seconds:g} s"
                 + ("" if executor == "single" else f", {executor} executor"))
         rows.append(Row("suite", case + ": blocks lost", r["lost"], "blocks",
                         "blocks offered", r["published"]))
+        target = n_ch == 64 and fs == 51200.0
         rows.append(Row("suite", case + ": CPU", r["cores"], "cores", "offered Msamples/s",
-                        n_ch * fs / 1e6))
+                        n_ch * fs / 1e6, note="target <= 0.6 cores" if target else ""))
         rows.append(Row("suite", case + ": pass-end to report, median / p99",
                         r["latency_median_s"], "s", "p99", r["latency_p99_s"],
-                        note=f"{r['reports']} reports"))
+                        note=f"{r['reports']} reports" + ("; target p99 < 1 s" if target
+                                                           else "")))
     return rows
