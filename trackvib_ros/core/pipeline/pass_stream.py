@@ -36,7 +36,7 @@ class CompletedPass:
     axle_times_ns: tuple[int, ...]
     sample_rate_hz: float
     channel_ids: tuple[str, ...]
-    samples: np.ndarray          # (channels, n) over [start, end], m/s^2
+    samples: np.ndarray          # (channels, n) over [start, end], m/s^2, as received (float32)
     detection: PassBy
 
 

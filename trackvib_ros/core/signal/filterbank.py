@@ -95,7 +95,12 @@ class _LevelPack:
 
 
 class FilterBank:
-    """Streaming band filters for ``n_channels`` channels at ``sample_rate_hz`` (Hz)."""
+    """Streaming band filters for ``n_channels`` channels at ``sample_rate_hz`` (Hz).
+
+    ``use_jit``: each level in one compiled pass (``sos_numba``; None = when numba is
+    available) or per band with ``scipy.signal.sosfilt`` (False); the same biquads, so the
+    same levels (tested to 1e-9).
+    """
 
     BATCH_S = 0.5
 
