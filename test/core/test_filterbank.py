@@ -110,3 +110,17 @@ def test_jit_switch(monkeypatch):
     assert not FilterBank(25600.0, band_set(20, 10000)).jit
     with pytest.raises(ConfigError, match="numba"):
         FilterBank(25600.0, band_set(20, 10000), use_jit=True)
+
+
+def test_a_kernel_that_cannot_load_falls_back_with_a_warning_or_is_refused():
+    """A compiled kernel that cannot be loaded (e.g. numba finds no writable cache
+    directory) leaves the numpy path with one RuntimeWarning; asked for explicitly, it is a
+    ConfigError naming the module."""
+    pytest.importorskip("numba")
+    from trackvib_ros.core import jit
+    with pytest.warns(RuntimeWarning, match="numpy path"):
+        assert jit.kernel(None, "trackvib_ros.core.signal.no_such_kernel", "level") is None
+    with pytest.raises(ConfigError, match="no_such_kernel"):
+        jit.kernel(True, "trackvib_ros.core.signal.no_such_kernel", "level")
+    assert jit.kernel(False, "trackvib_ros.core.signal.sos_numba", "level") is None
+    assert callable(jit.kernel(None, "trackvib_ros.core.signal.sos_numba", "level"))

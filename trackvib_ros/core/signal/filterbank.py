@@ -31,7 +31,7 @@ import scipy.signal
 
 from .bands import BandSet
 from ..errors import ConfigError, InputError
-from ..jit import use_jit as resolve_jit
+from ..jit import kernel
 from .spectra import check_finite
 from .standards import iec61260
 
@@ -128,7 +128,9 @@ class FilterBank:
                 _DESIGNS.pop(next(iter(_DESIGNS)))
         (self.level_of_band, self.n_levels, self.aa_sos, self.band_sos, self.band_order,
          self.settle_samples) = design
-        self.jit = resolve_jit(use_jit)   # the compiled level pass (sos_numba) or sosfilt
+        # the compiled level pass (sos_numba) or None: per band with sosfilt
+        self._level_pass = kernel(use_jit, f"{__package__}.sos_numba", "level")
+        self.jit = self._level_pass is not None
         self._levels = [_LevelPack.of(self, lvl) for lvl in range(self.n_levels)]
         self._reset_state()
         self.reset_levels()
@@ -243,7 +245,7 @@ class FilterBank:
 
     def _flush_compiled(self, xt: np.ndarray) -> None:
         """The levels in turn on xt (n, channels), each one compiled pass (sos_numba)."""
-        from .sos_numba import level as level_pass
+        level_pass = self._level_pass
         for lvl, pack in enumerate(self._levels):
             n = xt.shape[0]
             skip = max(0, self.settle_samples[lvl] - self._seen[lvl])

@@ -28,7 +28,7 @@ import scipy.linalg
 import scipy.signal
 
 from ..errors import ConfigError
-from ..jit import use_jit
+from ..jit import kernel
 from .finite_track import FiniteTrack
 from .vehicle import Vehicle, vehicle_matrices
 
@@ -151,7 +151,7 @@ def integrate(model: FiniteTrack, sensor_dofs: list[int], dt_s: float, n_steps: 
         vphi = vg0 = vg1 = np.zeros((0, 0))
         wd = np.zeros(0, np.int64)
         xv, u, w_static, ch = np.zeros(0), np.zeros(0), np.zeros(0), 0.0
-    steps = _steps_kernel() if use_jit(jit) else _steps_numpy
+    steps = kernel(jit, f"{__package__}.steps_numba", "steps") or _steps_numpy
     for c0 in range(1, n_steps + 1, chunk):
         c1 = min(c0 + chunk, n_steps + 1)
         n = c1 - c0
@@ -221,11 +221,6 @@ def _steps_numpy(p0, p1, g0, g1, x, f, phi, dofs, shape, dr, s, w_static, ch, vp
         hist_f[k] = fs
     x[:], f[:], xv[:], u[:] = xs, fs, xvs, us
     acc[:] = (hist_f - two_zw * hist[:, 1] - w2 * hist[:, 0]) @ sens.T
-
-
-def _steps_kernel():
-    from .steps_numba import steps
-    return steps
 
 
 def _element(model: FiniteTrack, dofs: np.ndarray) -> np.ndarray:
