@@ -52,6 +52,7 @@
   <test_depend>mcap-ros2-support</test_depend>
   <test_depend>python3-websockets</test_depend>
   <test_depend>python3-pytest-xdist</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
 
   <export>

@@ -6,8 +6,9 @@
 #   scripts/test.sh -m "process and not quiet_only" --under-load test/ros
 #                              the cross-process tests with a CPU hog on every core
 # Any other arguments go to pytest. The tests run on every core (pytest-xdist: one worker
-# per core, each with its own ROS domain, see test/conftest.py); `-n 0` runs them in one
-# process, `-n N` on N workers.
+# per core and one more, each with its own ROS domain, see test/conftest.py; the extra
+# worker computes while the others wait on DDS, child processes and real-time streams;
+# under --under-load one per core); `-n 0` runs them in one process, `-n N` on N workers.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh"
@@ -28,9 +29,13 @@ if [ ${#missing[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)
 fi
 export ROS_PYTHON_CHECK_FIELDS=1 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((1 + $$ % 100))}"
-# on every core: one worker per core, whole modules to each, the longest first (the order
-# test/conftest.py gives); a later -n or --dist of the caller wins
-args=(-n auto --dist loadfile --no-loadscope-reorder)
+# on every core: one worker per core and one more (one per core under the CPU hog), whole
+# modules to each, the longest first (the order test/conftest.py gives); a later -n or
+# --dist of the caller wins
+cores="$(nproc 2>/dev/null || echo 2)"
+workers=$((cores + 1))
+for a in "$@"; do [ "$a" = "--under-load" ] && workers="$cores"; done
+args=(-n "$workers" --dist loadfile --no-loadscope-reorder)
 for a in "$@"; do
     if [ "$a" = "--fast" ]; then args+=(-m "not slow"); else args+=("$a"); fi
 done

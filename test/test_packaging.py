@@ -38,6 +38,7 @@ UPSTREAM_KEYS = {
     "python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-jinja2",
     "python3-tqdm", "python3-numba", "python3-soundfile", "python3-h5py", "python3-pytest",
     "python3-hypothesis", "python3-websockets", "python3-pytest-xdist",
+    "python3-pytest-timeout",
     "python3-colcon-common-extensions", "python3-rosbags-pip", "mcap-ros2-support"}
 # What the launch file (not trackvib_ros) imports.
 LAUNCH_PACKAGES = {"launch", "launch_ros", "ament_index_python"}

@@ -5,6 +5,7 @@ one to partition values typed as strings; temporary files never follow a planted
 `--workers` is validated."""
 from __future__ import annotations
 
+import gc
 import json
 import shutil
 from pathlib import Path
@@ -172,6 +173,12 @@ def test_local_cluster_takes_work_only_from_its_own_identity(tmp_path, one_bag):
                     tried[name] = c.submit(sum, [1, 2]).result(timeout=3)
             except Exception as exc:  # noqa: BLE001 - any refusal will do
                 tried[name] = f"refused: {type(exc).__name__}"
+            # the refused client, half made, is in a reference cycle with its traceback:
+            # collected here, not by a garbage collection that happens to run inside the
+            # next Client's loop-thread start, where its __del__ (Client.close ->
+            # LoopRunner.stop) waits for the LoopRunner lock that start holds: a deadlock
+            # seen once in a whole run (py-spy: Client.__del__ in Thread._bootstrap_inner)
+            gc.collect()
 
     (res,) = run_batch([one_bag], tmp_path / "ds", workers=1, with_model=False,
                        on_result=intrude).bags

@@ -4,6 +4,7 @@ takes over). For each fault: the expected sensor alert is raised at the faulty m
 healthy rail channel keeps flowing, nothing crashes, and the ingest counters on /diagnostics
 count the rejection. The observed outcomes are written to docs/fault_table.md, which
 docs/robustness.md quotes (test_the_docs_quote_the_fault_table keeps them equal)."""
+import time
 from pathlib import Path
 
 import pytest
@@ -41,15 +42,19 @@ def test_fault_matrix(tmp_path, child_env):
     try:
         ingest = g.nodes[0]
         sent = 0
+        died = 0.0
         for part in ("a", "b"):
+            # the publisher is dead for at least 3 s, then comes back: the second process
+            # starts (imports, discovers) during the outage and publishes 3 s after the first
+            # one's last message was taken
             proc = g.start_publisher(["support.publish_fault_plan", f"{NS}/accel", part],
-                                     child_env, f"{NS}/accel", f"fault_publisher_{part}")
+                                     child_env, f"{NS}/accel", f"fault_publisher_{part}",
+                                     go_not_before=died + 3.0 if died else 0.0)
             assert g.spin_while_running(proc, 120, 0.0, 0.02) == 0
             sent += published(proc)
             # every message acknowledged is queued here: until ingest took them all
             assert g.spin_until(lambda n=sent: ingest.stage.blocks_in >= n, 60)
-            if part == "a":             # the publisher is dead for 3 s, then comes back
-                g.spin_for(3.0, 0.02)
+            died = time.monotonic()
         g.spin_for(0.5, 0.02)           # the observations and alerts of the last block
         counts = dict(ingest.stage.monitors[STATION].counts)
         counts["malformed"] = ingest.stage.rejected_malformed

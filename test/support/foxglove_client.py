@@ -23,8 +23,10 @@ async def subscribe_everything(port: int, stop: threading.Event, *,
     (checked every ``poll_s`` s)."""
     import websockets
 
+    # close_timeout: the server does not always answer a client's close frame while it is
+    # sending; the client waits for it at most this long (websockets' default is 10 s)
     ws = await websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL],
-                                  max_size=None)
+                                  max_size=None, close_timeout=0.5)
     on_connected()
     subscribed: dict[int, str] = {}
     async with ws:

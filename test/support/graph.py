@@ -24,12 +24,14 @@ def params_args(tmp_path, cfg: dict) -> list:
 
 
 def start_publisher(args: list, env: dict, topic: str, probe, spin_once,
-                    node_name: str | None = None, timeout_s: float = 120.0) -> subprocess.Popen:
+                    node_name: str | None = None, timeout_s: float = 120.0,
+                    go_not_before: float = 0.0) -> subprocess.Popen:
     """Start the publisher helper ``python -m args...`` and hold it at its start handshake
     (support.child_publisher) until both sides matched: the helper saw a subscriber and
     ``probe`` (a node of the subscribing context, spun by ``spin_once()``) sees the
-    helper's writer (node ``node_name``) on ``topic``; then let it publish. The process's
-    stdout lines are in ``proc.out`` (a support.wait.LineReader)."""
+    helper's writer (node ``node_name``) on ``topic``; then, not before the monotonic time
+    ``go_not_before`` (s), let it publish. The process's stdout lines are in ``proc.out``
+    (a support.wait.LineReader)."""
     name = node_name or PUBLISHER_NODES[args[0]]
     proc = subprocess.Popen([sys.executable, "-m", *map(str, args)],
                             env={**env, "TRACKVIB_TEST_GO": "stdin"},
@@ -48,6 +50,8 @@ def start_publisher(args: list, env: dict, topic: str, probe, spin_once,
         proc.kill()
         raise WaitTimeout(f"publisher {name} on {topic}: no match within {timeout_s:g} s "
                           f"(exit {proc.wait()}; stdout {proc.out.text(5)!r})")
+    while time.monotonic() < go_not_before:
+        spin_once()
     proc.stdin.write("go\n")
     proc.stdin.flush()
     return proc
@@ -124,10 +128,12 @@ class Graph:
         return proc.returncode
 
     def start_publisher(self, args: list, env: dict, topic: str, node_name: str | None = None,
-                        timeout_s: float = 120.0) -> subprocess.Popen:
+                        timeout_s: float = 120.0, go_not_before: float = 0.0
+                        ) -> subprocess.Popen:
         """start_publisher with this graph's probe and executor."""
         return start_publisher(args, env, topic, self.probe,
-                               lambda: self.ex.spin_once(timeout_sec=0.02), node_name, timeout_s)
+                               lambda: self.ex.spin_once(timeout_sec=0.02), node_name, timeout_s,
+                               go_not_before)
 
     def close(self) -> None:
         self.ex.shutdown()
