@@ -13,7 +13,7 @@ Lanes (markers registered in pyproject.toml):
 In parallel (pytest-xdist, ``scripts/test.sh`` passes ``-n``):
 - each worker has its own ROS domain (``worker_domain_ids``), in its process and in every
   child's environment, so two workers' nodes never see each other;
-- with a worker per core, each worker's BLAS has one thread (``OPENBLAS_NUM_THREADS``);
+- with a worker per core or more, each worker's BLAS has one thread (``OPENBLAS_NUM_THREADS``);
 - the CPU hog is started once, by the controller, for the whole run (not once per worker);
 - a ``quiet_only`` test runs with no other test beside it: every test holds a shared lock
   for its whole run (set-up, call, tear-down), a ``quiet_only`` test the exclusive one;
@@ -71,9 +71,9 @@ if _PLAIN_HERE_ONLY:
 
 
 #: the measured cost of each module (s: the sum of its tests' set-up, call and tear-down on
-#: one xdist worker of a whole run, -n 2 on the 2-core machine), written by
-#: ``--record-module-costs`` (run it on a clean clone, as CI: with colcon's build cached in
-#: build/colcon-test that module costs a third); the order of the run
+#: one xdist worker of a whole run as scripts/test.sh runs it: -n 3 on the 2-core machine),
+#: written by ``--record-module-costs`` (run it on a clean clone, as CI: with colcon's build
+#: cached in build/colcon-test that module costs a third); the order of the run
 #: (``pytest_collection_modifyitems``)
 MODULE_COSTS = Path(__file__).resolve().parent / "module_costs.json"
 #: a module not in the table (new since it was written): this per slow test, this per other
@@ -86,7 +86,8 @@ def pytest_addoption(parser):
                           "this 2-core machine)")
     parser.addoption("--record-module-costs", action="store_true",
                      help=f"write each module's measured time to {MODULE_COSTS.name} (the "
-                          "order of later runs); run the whole suite, quiet, with -n 2")
+                          "order of later runs); run the whole suite, quiet, as "
+                          "scripts/test.sh does")
 
 
 def _is_worker(config) -> bool:
