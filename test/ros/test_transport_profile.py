@@ -101,10 +101,12 @@ def test_the_suite_with_its_profile_talks_to_plain_processes(tmp_path, child_env
     env = plain(child_env)
     node = rclpy.create_node("plain_receiver", context=ros_context)
     decode, got = BlockDecoder(), {}
-    node.create_subscription(AccelerationBlock, f"{ns}/blocks",
-                             lambda raw: got.setdefault((b := decode(raw)).sequence, b),
-                             QoSProfile(depth=64, reliability=ReliabilityPolicy.RELIABLE),
-                             raw=True)
+    blocks = node.create_subscription(AccelerationBlock, f"{ns}/blocks",
+                                      lambda raw: got.setdefault((b := decode(raw)).sequence,
+                                                                 b),
+                                      QoSProfile(depth=64,
+                                                 reliability=ReliabilityPolicy.RELIABLE),
+                                      raw=True)
     executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     suite = subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "run", "--params",
@@ -116,6 +118,12 @@ def test_the_suite_with_its_profile_talks_to_plain_processes(tmp_path, child_env
         LineReader(suite.stdout).wait_for(r"^trackvib run: ready:", timeout_s=120)
         assert max(segment_sizes(suite.pid)) >= 8 * MIB       # the suite took its profile
         assert max(segment_sizes(os.getpid())) < MIB           # this process did not
+        # the suite's blocks publisher and this reader matched before any block goes in (a
+        # volatile topic: a block published before the match is not this reader's; the
+        # publisher below waits only for the suite's accel subscription; without this wait 3
+        # of 31 runs alone got none back)
+        wait_until(lambda: executor.spin_once(timeout_sec=0.05) or blocks.get_publisher_count(),
+                   60, what="the suite's blocks publisher matched with this reader")
         publisher = subprocess.Popen([sys.executable, "-m", "support.publish_blocks",
                                       f"{ns}/accel", str(n_blocks), str(n_ch), str(n),
                                       str(seed)], env=env)
