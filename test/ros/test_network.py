@@ -14,6 +14,7 @@ rclpy = pytest.importorskip("rclpy")
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from trackvib_msgs.msg import NetworkSummary  # noqa: E402
 
+from support.wait import LineReader, wait_until  # noqa: E402
 from trackvib_ros.ros.network import NetworkNode  # noqa: E402
 from trackvib_ros.ros.suite import make_executor  # noqa: E402
 
@@ -36,8 +37,10 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
         "track": "metro-tangent-dtvi", "speed_m_s": 60 / 3.6}}}))
     suites = [subprocess.Popen([sys.executable, "-m", "trackvib_ros.cli.main", "run",
                                 "--params", str(params), "--namespace", f"/trackvib/{st}"],
-                               env=child_env, stdout=subprocess.DEVNULL,
+                               env=child_env, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True) for st in STATIONS]
+    # both streams read in threads (a full pipe would stop a suite); stderr for the messages
+    outs, errs = [LineReader(s.stdout) for s in suites], [LineReader(s.stderr) for s in suites]
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx, args=["t"])
     from rclpy.parameter import Parameter
@@ -53,9 +56,21 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
     ex.add_node(probe)
     pubs = []
     try:
-        t_end = time.monotonic() + 30
-        while len(agg.subscribed) < 4 * len(STATIONS) and time.monotonic() < t_end:
-            ex.spin_once(timeout_sec=0.1)
+        for out in outs:
+            out.wait_for(r"^trackvib run: ready:", timeout_s=120)
+
+        def subscribed():
+            # the aggregator subscribed to the four output topics of every station and each
+            # of its readers matched the station's writer; the publishers start (seconds of
+            # imports and discovery) only then: each station sends two passes, and a pass-by
+            # sent before the suite's volatile writer matched the reader is not the
+            # aggregator's
+            readers = [r for r in agg.subscriptions if r.topic_name in agg.subscribed]
+            return len(agg.subscribed) >= 4 * len(STATIONS) and \
+                all(r.get_publisher_count() >= 1 for r in readers)
+
+        wait_until(lambda: ex.spin_once(timeout_sec=0.1) or subscribed(), 120,
+                   what=f"the aggregator subscribed to every station ({sorted(agg.subscribed)})")
         pubs = [subprocess.Popen([sys.executable, "-m", HELPER, f"/trackvib/{st}/accel",
                                   json.dumps({**BASE, "passes": passes})], env=child_env)
                 for st, passes in STATIONS.items()]
@@ -91,7 +106,7 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
         probe.destroy_node()
         ctx.try_shutdown()
     table = {s["station_id"]: s for s in agg.table.summaries()}
-    assert set(table) == set(STATIONS)
+    assert set(table) == set(STATIONS), "\n".join(e.text() for e in errs)
     for s in table.values():
         assert s["passes"] == 2 and s["last_pass_speed_m_s"] == pytest.approx(60 / 3.6, rel=0.05)
         assert s["pad_stiffness_n_m"] == pytest.approx(40.73e6, rel=0.1)
