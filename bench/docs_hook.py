@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "latest.json"
@@ -18,13 +17,14 @@ MARKER = "<!-- bench-results -->"
 
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+from bench.harness import Row  # noqa: E402
 from bench.run import markdown  # noqa: E402  (the runner's own table writer)
 
 
 def results_table(path: Path = RESULTS) -> str:
     """The markdown table of the run in ``path`` (the runner's format, with its date)."""
     data = json.loads(path.read_text())
-    return markdown([SimpleNamespace(**r) for r in data["rows"]], data["meta"])
+    return markdown([Row.from_dict(r) for r in data["rows"]], data["meta"])
 
 
 def on_page_markdown(markdown_text: str, page, config, files) -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 
 @dataclass
@@ -121,3 +121,10 @@ class Row:
         d["ratio"] = self.ratio
         d["ratios"] = list(self.ratios)
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Row:
+        """The row ``as_dict`` wrote (its derived ``ratio`` is computed again)."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: (tuple(v) if k == "ratios" else v) for k, v in d.items()
+                      if k in names})

@@ -17,6 +17,7 @@ from trackvib_ros.cli.main import VERBS
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from bench.docs_hook import MARKER, results_table  # noqa: E402
+from bench.harness import Row  # noqa: E402
 
 # a specification or tracker entry outside the repository ("the brief", "issue 20")
 OUTSIDE = re.compile(r"\bbrief\b|\bissue[- ]?\d+", re.IGNORECASE)
@@ -78,6 +79,20 @@ def test_the_benchmark_page_is_generated_from_the_last_run():
     assert len([l for l in table.splitlines() if l.startswith("| ")]) == len(run["rows"]) + 1
     for row in run["rows"]:
         assert f"| {row['bench']} | {row['case']} |" in table
+
+
+def test_an_interleaved_row_reads_back_with_its_spread(tmp_path):
+    # the page is made from the JSON, not from the runner's rows: a row measured in pairs
+    # keeps its median and spread there (the hook once failed on such a row)
+    rows = [Row("wait", "a case", 2.0, "s", "a baseline", 4.0, ratios=(0.4, 0.5, 0.6)),
+            Row("spectral", "no pairs", 3.0, "Msamples/s", "welch", 1.5)]
+    path = tmp_path / "latest.json"
+    path.write_text(json.dumps({"meta": {"date": "D", "machine": "M", "mode": "full"},
+                                "rows": [r.as_dict() for r in rows]}))
+    assert [Row.from_dict(r) for r in json.loads(path.read_text())["rows"]] == rows
+    table = results_table(path)
+    assert "| x0.50 (median; 0.40-0.60 over 3 pairs) |" in table
+    assert "| x2.00 |" in table
 
 
 def test_nothing_cites_a_document_outside_the_repository():
