@@ -67,10 +67,12 @@ def test_three_stations_and_one_aggregator(tmp_path, child_env):
             # aggregator's
             readers = [r for r in agg.subscriptions if r.topic_name in agg.subscribed]
             return len(agg.subscribed) >= 4 * len(STATIONS) and \
+                len(readers) == len(agg.subscribed) and \
                 all(r.get_publisher_count() >= 1 for r in readers)
 
         wait_until(lambda: ex.spin_once(timeout_sec=0.1) or subscribed(), 120,
-                   what=f"the aggregator subscribed to every station ({sorted(agg.subscribed)})")
+                   what="the aggregator's readers of the four topics of every station, each "
+                        "matched with the station's writer")
         pubs = [subprocess.Popen([sys.executable, "-m", HELPER, f"/trackvib/{st}/accel",
                                   json.dumps({**BASE, "passes": passes})], env=child_env)
                 for st, passes in STATIONS.items()]
